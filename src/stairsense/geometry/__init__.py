@@ -1,0 +1,19 @@
+"""Geometry the methods share: depth to points, the floor frame, rigid transforms."""
+
+from stairsense.geometry.frames import (
+    camera_to_floor,
+    floor_from_camera_rotation,
+    gravity_from_rotation,
+    rotation_from_pitch_roll,
+)
+from stairsense.geometry.pointcloud import depth_to_points, pixel_rays, project_points
+
+__all__ = [
+    "camera_to_floor",
+    "depth_to_points",
+    "floor_from_camera_rotation",
+    "gravity_from_rotation",
+    "pixel_rays",
+    "project_points",
+    "rotation_from_pitch_roll",
+]

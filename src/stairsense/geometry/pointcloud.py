@@ -1,0 +1,45 @@
+"""Organized point clouds from depth images, and projection back into the image."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stairsense.types import CameraIntrinsics
+
+
+def pixel_rays(intrinsics: CameraIntrinsics) -> np.ndarray:
+    """(H, W, 3) float32 rays ``((u - cx) / fx, (v - cy) / fy, 1)`` through pixel centres.
+
+    Multiplying by a z-depth image gives camera-frame points (x right, y down, z forward).
+    """
+    u = (np.arange(intrinsics.width, dtype=np.float32) - intrinsics.cx) / intrinsics.fx
+    v = (np.arange(intrinsics.height, dtype=np.float32) - intrinsics.cy) / intrinsics.fy
+    rays = np.empty((intrinsics.height, intrinsics.width, 3), dtype=np.float32)
+    rays[..., 0] = u[None, :]
+    rays[..., 1] = v[:, None]
+    rays[..., 2] = 1.0
+    return rays
+
+
+def depth_to_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
+    """Organized (H, W, 3) float32 camera-frame points in metres; NaN where depth is invalid.
+
+    ``depth_m`` is (H, W) z-depth in metres with 0 or NaN for no measurement.
+    """
+    depth = np.asarray(depth_m, dtype=np.float32)
+    if depth.shape != intrinsics.shape:
+        raise ValueError(f"depth shape {depth.shape} does not match camera {intrinsics.shape}")
+    z = np.where(depth > 0, depth, np.float32(np.nan))
+    return pixel_rays(intrinsics) * z[..., None]
+
+
+def project_points(points_m: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
+    """Project (..., 3) camera-frame points to (..., 2) pixel coordinates (u, v).
+
+    Points at or behind the camera (z <= 0) give NaN.
+    """
+    p = np.asarray(points_m, dtype=np.float64)
+    z = np.where(p[..., 2] > 0, p[..., 2], np.nan)
+    u = intrinsics.fx * p[..., 0] / z + intrinsics.cx
+    v = intrinsics.fy * p[..., 1] / z + intrinsics.cy
+    return np.stack([u, v], axis=-1)

@@ -1,0 +1,176 @@
+"""Depth sensor models: what an ideal z-depth image becomes on a real camera.
+
+:class:`D435Sensor` models the Intel RealSense D435 / D435i active-stereo depth (left
+imager is the depth reference, right imager at +x by the baseline). Its parameters and
+where they come from:
+
+- Depth noise. RMS depth error ``sigma_z = z^2 * s / (f * B)`` (Intel, "Tuning depth
+  cameras for best performance", and Grunnet-Jepsen et al., "Intel RealSense D400 series
+  depth accuracy"), with subpixel RMS ``s = 0.08 px`` for a well-lit textured scene and
+  baseline ``B = 0.050 m`` (D435 datasheet). The noise is added in disparity
+  (``d = f B / z``), part white and part spatially correlated (the stereo matcher's 7x7
+  correlation window), normalised so that its per-pixel RMS is exactly ``s``.
+- Depth warp: a smooth per-unit disparity bias field of RMS ``warp_rms_px`` (factory
+  calibration residual; the datasheet allows about 2 % of z at 2 m), fixed by ``serial``.
+- Stereo shadow: background points seen by the left imager but hidden from the right one
+  (a band left of every foreground edge, ``f B (1/z_fg - 1/z_bg)`` px wide) are invalid.
+- Edges: flying pixels (depth mixed between foreground and background) and foreground
+  fattening by about one pixel at depth discontinuities.
+- Range: ``MinZ = f B / 126 px`` (the D4 ASIC's disparity search range), depth beyond
+  ``max_range_m`` invalid, fill rate falling off from ``falloff_start_m``.
+- Dropouts in blobs: very dark surfaces, shiny surfaces seen near their mirror direction
+  (projector glare), grazing incidence (over about 80 deg), and wet spills (no match).
+- Quantisation to ``depth_scale`` (1 mm by default), as the 16-bit stream carries it.
+
+:class:`IdealSensor` returns the exact z-depth: for analytic tests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.special import ndtr
+
+from stairsense.types import CameraIntrinsics
+
+
+@dataclass
+class SurfaceInfo:
+    """Per-pixel properties of what each ray hit, all (H, W) float32 or bool.
+
+    ``cos_incidence``: |cos| of the angle between ray and surface normal; ``albedo``: mean
+    reflectance in [0, 1]; ``shininess`` in [0, 1]; ``wet``: liquid surface.
+    """
+
+    cos_incidence: np.ndarray
+    albedo: np.ndarray
+    shininess: np.ndarray
+    wet: np.ndarray
+
+
+@dataclass(frozen=True)
+class IdealSensor:
+    """Exact z-depth, NaN where no surface was hit: for analytic tests."""
+
+    name: str = "ideal"
+
+    def apply(self, depth_m: np.ndarray, intrinsics: CameraIntrinsics, surface: SurfaceInfo,
+              rng: np.random.Generator) -> np.ndarray:
+        return depth_m.astype(np.float32, copy=True)
+
+
+@dataclass(frozen=True)
+class D435Sensor:
+    """Intel RealSense D435-class active stereo; see the module docstring for the sources."""
+
+    baseline_m: float = 0.050
+    subpixel_rms_px: float = 0.08
+    correlated_fraction: float = 0.7
+    correlation_sigma_px: float = 1.5
+    warp_rms_px: float = 0.04
+    serial: int = 0
+    max_disparity_px: float = 126.0
+    max_range_m: float = 10.0
+    falloff_start_m: float = 6.0
+    flying_pixel_prob: float = 0.4
+    fattening_prob: float = 0.5
+    edge_rel_jump: float = 0.04
+    shadow_tolerance_px: float = 0.3
+    grazing_cos: float = 0.17
+    dark_albedo: float = 0.06
+    base_dropout: float = 0.003
+    dropout_blob_px: float = 3.0
+    depth_scale: float = 0.001
+    name: str = "d435"
+
+    def sigma_z(self, z_m, fx_px: float):
+        """Model RMS depth noise (m) at depth ``z_m`` for focal length ``fx_px``."""
+        return np.asarray(z_m) ** 2 * self.subpixel_rms_px / (fx_px * self.baseline_m)
+
+    def min_z_m(self, fx_px: float) -> float:
+        return fx_px * self.baseline_m / self.max_disparity_px
+
+    def warp_field(self, shape: tuple[int, int]) -> np.ndarray:
+        """(H, W) smooth disparity bias (px) of this unit: the same for every frame."""
+        rng = np.random.default_rng([self.serial, 435])
+        coarse = rng.standard_normal((4, 5)).astype(np.float32) * self.warp_rms_px
+        return cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC)
+
+    def apply(self, depth_m: np.ndarray, intrinsics: CameraIntrinsics, surface: SurfaceInfo,
+              rng: np.random.Generator) -> np.ndarray:
+        """Turn an ideal (H, W) z-depth (NaN: no hit) into a D435-like measurement."""
+        h, w = depth_m.shape
+        fb = np.float32(intrinsics.fx * self.baseline_m)
+        z = depth_m.astype(np.float32, copy=True)
+        hit = np.isfinite(z)
+        disparity = np.where(hit, fb / np.where(hit, z, 1.0), np.float32(0.0))
+
+        shadow = self._stereo_shadow(disparity, hit)
+        z = self._edges(z, hit, rng)
+        hit = np.isfinite(z)
+        disparity = np.where(hit, fb / np.where(hit, z, 1.0), np.float32(0.0))
+
+        white = rng.standard_normal((h, w), dtype=np.float32)
+        smooth = cv2.GaussianBlur(rng.standard_normal((h, w), dtype=np.float32), (0, 0),
+                                  self.correlation_sigma_px)
+        smooth *= np.float32(1.0 / max(float(smooth.std()), 1e-6))
+        a = np.float32(self.correlated_fraction)
+        noise = (np.sqrt(1 - a * a) * white + a * smooth) * np.float32(self.subpixel_rms_px)
+        measured = disparity + noise + self.warp_field((h, w))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(hit & (measured > 0), fb / measured, np.float32(np.nan))
+
+        z[shadow] = np.nan
+        z[(z < self.min_z_m(intrinsics.fx)) | (z > self.max_range_m)] = np.nan
+        z[self._dropouts(z, surface, rng)] = np.nan
+        return (np.round(z / self.depth_scale) * self.depth_scale).astype(np.float32)
+
+    def _stereo_shadow(self, disparity: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Pixels whose point the right imager cannot see (occluded by a nearer one).
+
+        Pixel u of a row maps to ``u - d[u]`` in the right image; it is hidden when some
+        u' > u maps at or left of it: ``max_{u'>u}(d[u'] - u') >= d[u] - u``.
+        """
+        cols = np.arange(disparity.shape[1], dtype=np.float32)
+        e = np.where(hit, disparity - cols, -np.inf).astype(np.float32)
+        suffix = np.maximum.accumulate(e[:, ::-1], axis=1)[:, ::-1]
+        right_max = np.full_like(e, -np.inf)
+        right_max[:, :-1] = suffix[:, 1:]
+        return hit & (right_max > e + self.shadow_tolerance_px)
+
+    def _edges(self, z: np.ndarray, hit: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Flying pixels and foreground fattening at depth discontinuities."""
+        far = np.float32(1e4)
+        filled = np.where(hit, z, far)
+        near = cv2.erode(filled, np.ones((3, 3), np.uint8))
+        back = cv2.dilate(filled, np.ones((3, 3), np.uint8))
+        edge = hit & ((back - near) > self.edge_rel_jump * near)
+        draw = rng.random(z.shape, dtype=np.float32)
+        fatten = edge & (draw < self.fattening_prob) & (near < far)
+        flying = edge & ~fatten & (draw < self.fattening_prob + self.flying_pixel_prob) & (back < far)
+        out = z.copy()
+        out[fatten] = near[fatten]
+        mix = rng.uniform(0.15, 0.85, size=int(flying.sum())).astype(np.float32)
+        out[flying] = near[flying] + mix * (back[flying] - near[flying])
+        return out
+
+    def _dropouts(self, z: np.ndarray, surface: SurfaceInfo,
+                  rng: np.random.Generator) -> np.ndarray:
+        """Blobs of lost depth where matching fails; probability per pixel from the surface."""
+        p = np.full(z.shape, self.base_dropout, np.float32)
+        p += np.clip(1.0 - surface.albedo / self.dark_albedo, 0.0, 1.0) * 0.8
+        glare = np.clip((surface.cos_incidence - 0.96) / 0.04, 0.0, 1.0)
+        p += surface.shininess * glare * 0.7
+        p += np.clip((self.grazing_cos - surface.cos_incidence) / 0.07, 0.0, 1.0)
+        with np.errstate(invalid="ignore"):
+            p += np.clip((z - self.falloff_start_m) / (self.max_range_m - self.falloff_start_m),
+                         0.0, 1.0) * 0.6
+        p[surface.wet] = 1.0
+        h, w = z.shape
+        step = max(1, int(round(self.dropout_blob_px)))
+        coarse = rng.standard_normal((h // step + 1, w // step + 1), dtype=np.float32)
+        field = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_LINEAR)
+        field *= np.float32(1.0 / max(float(field.std()), 1e-6))
+        return ndtr(field) < p
