@@ -1,0 +1,98 @@
+"""Render a synthetic RGB-D stair data set with exact ground truth (needs the ``sim`` extra).
+
+Writes, per frame, ``<stem>.depth.png`` (16-bit, 1 mm units), ``<stem>.color.png``,
+``<stem>.camera.json``, ``<stem>.truth.json`` (the true SPEC report) and
+``<stem>.labels.png`` (per-pixel labels), plus a ``dataset.json`` manifest; then prints how
+many frames of each label and scene family it wrote.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from stairsense.errors import InputError
+
+NAME = "sim"
+HELP = "render a synthetic stair data set with ground truth"
+DEFAULT_PRESET = "mixed"
+DEFAULT_SENSOR = "d435"
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must not be negative, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from stairsense.sim.generate import CAMERA_PRESETS, PRESETS, SENSORS
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = "presets:\n" + "\n".join(
+        f"  {name:<10} {preset.description}" for name, preset in PRESETS.items())
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR",
+                        help="output folder (created if missing; files of the same names "
+                             "are overwritten)")
+    parser.add_argument("--n", required=True, type=positive_int, metavar="N",
+                        help="number of frames")
+    parser.add_argument("--seed", type=seed_int, default=0, metavar="S",
+                        help="random seed; the same seed gives the same frames (default 0)")
+    parser.add_argument("--preset", choices=list(PRESETS), default=DEFAULT_PRESET,
+                        help=f"scene recipe (default {DEFAULT_PRESET}; see below)")
+    parser.add_argument("--camera", choices=list(CAMERA_PRESETS), default=None,
+                        help="depth stream mode for every frame (default: the preset's mix)")
+    parser.add_argument("--sensor", choices=list(SENSORS), default=DEFAULT_SENSOR,
+                        help="depth sensor model: d435 (noise, holes, edge artefacts) or "
+                             f"ideal (exact depth) (default {DEFAULT_SENSOR})")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (default: shown when stderr is a terminal)")
+
+
+def _table(title: str, counts: dict[str, int], total: int) -> list[str]:
+    width = max([len(title)] + [len(k) for k in counts])
+    lines = [f"  {title:<{width}}  frames"]
+    for key, count in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])):
+        lines.append(f"  {key:<{width}}  {count:>6}  {100.0 * count / total:5.1f} %")
+    return lines
+
+
+def summary(manifest: dict, out: Path) -> str:
+    """The table printed after a run: frames per label and per family, and where they are."""
+    n = manifest["frames"]
+    camera = manifest["camera"] or "preset mix"
+    lines = [(f"wrote {n} frame{'s' if n != 1 else ''} to {out}/ (preset {manifest['preset']}, "
+             f"seed {manifest['seed']}, camera {camera}, sensor {manifest['sensor']})")]
+    labels = {label: manifest["labels"].get(label, 0) for label in ("up", "down", "none")}
+    lines += _table("label", {k: v for k, v in labels.items() if v}, n)
+    lines += _table("family", manifest["families"], n)
+    lines.append("files per frame: <stem>.depth.png .color.png .camera.json .truth.json "
+                 ".labels.png")
+    lines.append(f"manifest: {out / 'dataset.json'}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a folder; --out needs a folder", out)
+    from stairsense.sim.dataset import write_dataset
+
+    manifest = write_dataset(out, args.n, args.seed, preset=args.preset, camera=args.camera,
+                             sensor=args.sensor, progress=False if args.no_progress else None)
+    print(summary(manifest, out))
+    return 0
