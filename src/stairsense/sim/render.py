@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stairsense.geometry import pixel_rays, rotation_from_pitch_roll
+from stairsense.geometry import rotation_from_pitch_roll
 from stairsense.sim.materials import TEXTURE_SIZE
-from stairsense.sim.mesh import rotation_z
+from stairsense.sim.mesh import rotation_z, triangle_normals
 from stairsense.sim.scenes import Scene
 from stairsense.sim.sensor import SurfaceInfo
 from stairsense.types import CameraIntrinsics
@@ -29,6 +29,20 @@ def _open3d():
         raise ImportError("the simulator needs Open3D: pip install 'stairsense[sim]' "
                           f"(and Debian's libusb-1.0-0): {err}") from None
     return open3d
+
+
+def _world_rays(intrinsics: CameraIntrinsics, world_from_camera: np.ndarray,
+                out: np.ndarray) -> np.ndarray:
+    """Write (H*W, 3) world-frame pixel rays with unit camera z into ``out``; return their
+    (H*W,) inverse lengths. Built from per-column and per-row terms (no (H, W, 3) temp)."""
+    h, w = intrinsics.height, intrinsics.width
+    x = (np.arange(w, dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(intrinsics.fx)
+    y = (np.arange(h, dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(intrinsics.fy)
+    r = world_from_camera.astype(np.float32)
+    grid = out.reshape(h, w, 3)
+    for k in range(3):
+        np.add.outer(y * r[k, 1] + r[k, 2], x * r[k, 0], out=grid[..., k])
+    return (1.0 / np.sqrt(np.add.outer(y * y + 1.0, x * x))).reshape(-1)
 
 
 @dataclass
@@ -92,18 +106,27 @@ class Renderer:
     def __init__(self, scene: Scene, threads: int = 1):
         o3d = _open3d()
         arrays = scene.mesh.arrays()
-        self._tags = arrays
+        self._num_triangles = len(arrays["triangles"])
+        # Per-triangle tags plus one sentinel entry for rays that hit nothing.
+        self._kind = np.append(arrays["kind"], -1).astype(np.int16)
+        self._step = np.append(arrays["step"], 0).astype(np.int16)
+        self._instance = np.append(arrays["instance"], 0).astype(np.int32)
+        self._material = np.append(arrays["material"], 0).astype(np.intp)
         self._threads = threads
         self._scene = o3d.t.geometry.RaycastingScene(nthreads=threads)
         self._scene.add_triangles(o3d.core.Tensor(arrays["vertices"]),
                                   o3d.core.Tensor(arrays["triangles"]))
         self._o3d = o3d
+        self._tri_v0 = arrays["vertices"][arrays["triangles"][:, 0]]
+        self._tri_normals = triangle_normals(arrays["vertices"],
+                                             arrays["triangles"].astype(np.int64)).astype(
+            np.float32)
         textures, periods, shininess, wet = scene.materials.atlas()
         self._texels = textures.reshape(-1, 3)
+        self._grey = self._texels.mean(axis=1)
         self._texel_per_m = (TEXTURE_SIZE / periods).astype(np.float32)
         self._shininess = shininess
         self._wet = wet
-        self._rays_cache: dict = {}
 
     def cast_down(self, xy, z_from: float) -> float:
         """Height of the first surface straight below (x, y, z_from); NaN if none."""
@@ -111,94 +134,80 @@ class Renderer:
         t = self._scene.cast_rays(self._o3d.core.Tensor(ray), nthreads=1)["t_hit"].numpy()[0]
         return float(z_from - t) if np.isfinite(t) else float("nan")
 
-    def _camera_rays(self, intrinsics: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
-        """Cached (H*W, 3) camera-frame rays and their (H*W,) inverse lengths."""
-        key = (intrinsics.width, intrinsics.height, intrinsics.fx, intrinsics.fy,
-               intrinsics.cx, intrinsics.cy)
-        if key not in self._rays_cache:
-            rays = pixel_rays(intrinsics).reshape(-1, 3)
-            self._rays_cache = {key: (rays, 1.0 / np.linalg.norm(rays, axis=1))}
-        return self._rays_cache[key]
-
     def render(self, pose: CameraPose, intrinsics: CameraIntrinsics, lighting: Lighting,
                rng: np.random.Generator) -> RenderResult:
         h, w = intrinsics.height, intrinsics.width
-        cam_rays, inv_len_all = self._camera_rays(intrinsics)
-        rot = pose.world_from_camera().astype(np.float32)
         origin = np.asarray(pose.position_m, dtype=np.float32)
         rays = np.empty((h * w, 6), dtype=np.float32)
         rays[:, :3] = origin
-        np.matmul(cam_rays, rot.T, out=rays[:, 3:])
+        d = rays[:, 3:]
+        inv_len = _world_rays(intrinsics, pose.world_from_camera(), d)
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
         t_hit = hits["t_hit"].numpy()
         hit = np.isfinite(t_hit)
-        idx = np.flatnonzero(hit)
-        tri = hits["primitive_ids"].numpy()[idx].astype(np.int64)
-        normals = hits["primitive_normals"].numpy()[idx]
-        d = rays[idx, 3:]
-        points = d * t_hit[idx, None]
+        # Whole-image arithmetic (cheaper than gathering hit pixels); misses index the
+        # sentinel triangle past the end of the tag arrays and are masked at the end.
+        tri = np.minimum(hits["primitive_ids"].numpy(), self._num_triangles).astype(np.intp)
+        normals = hits["primitive_normals"].numpy()
+        points = d * np.where(hit, t_hit, np.float32(0.0))[:, None]
         points += origin
+        cos_inc = np.abs(np.einsum("ij,ij->i", normals, d)) * inv_len
 
-        # Double-sided surfaces: normals face the camera.
-        facing = np.einsum("ij,ij->i", normals, d)
-        normals[facing > 0] *= -1.0
-        inv_len = inv_len_all[idx]
-        cos_inc = np.abs(facing) * inv_len
+        material = self._material[tri]
+        texel = self._texel_index(material, points, normals)
+        albedo = self._texels.take(texel, axis=0)
+        color = self._shade(albedo, tri, d, inv_len, cos_inc, material, origin, lighting)
+        color[~hit] = np.asarray(lighting.background, np.float32) * lighting.intensity ** (1 / 2.2)
+        color *= 255.0
+        color += rng.integers(-2, 3, size=color.shape, dtype=np.int8)
+        color_u8 = np.clip(color, 0, 255, out=color).astype(np.uint8).reshape(h, w, 3)
 
-        material = self._tags["material"][tri]
-        albedo = self._sample_textures(material, points, normals)
-        color = np.empty((h * w, 3), dtype=np.float32)
-        color[:] = np.asarray(lighting.background, np.float32) * lighting.intensity ** (1 / 2.2)
-        color[idx] = self._shade(albedo, normals, d, inv_len, material, lighting)
-        noise = rng.integers(-2, 3, size=color.shape, dtype=np.int8)
-        color_u8 = np.clip(color * 255.0 + noise, 0, 255).astype(np.uint8).reshape(h, w, 3)
-
-        def image(values, fill, dtype):
-            out = np.full(h * w, fill, dtype=dtype)
-            out[idx] = values
-            return out.reshape(h, w)
-
-        depth = np.where(hit, t_hit, np.float32(np.nan)).reshape(h, w)
-        pts = np.full((h * w, 3), np.nan, dtype=np.float32)
-        pts[idx] = points
+        points[~hit] = np.nan
         surface = SurfaceInfo(
-            cos_incidence=image(cos_inc, 1.0, np.float32),
-            albedo=image(albedo.mean(axis=1), 1.0, np.float32),
-            shininess=image(self._shininess[material], 0.0, np.float32),
-            wet=image(self._wet[material], False, bool))
-        return RenderResult(depth_ideal_m=depth, color=color_u8,
-                            kind=image(self._tags["kind"][tri], -1, np.int16),
-                            step=image(self._tags["step"][tri], 0, np.int16),
-                            instance=image(self._tags["instance"][tri], 0, np.int32),
-                            points_world_m=pts.reshape(h, w, 3), surface=surface)
+            cos_incidence=np.where(hit, cos_inc, np.float32(1.0)).reshape(h, w),
+            albedo=self._grey.take(texel).reshape(h, w),
+            shininess=self._shininess[material].reshape(h, w),
+            wet=self._wet[material].reshape(h, w))
+        return RenderResult(depth_ideal_m=np.where(hit, t_hit, np.float32(np.nan)).reshape(h, w),
+                            color=color_u8, kind=self._kind[tri].reshape(h, w),
+                            step=self._step[tri].reshape(h, w),
+                            instance=self._instance[tri].reshape(h, w),
+                            points_world_m=points.reshape(h, w, 3), surface=surface)
 
-    def _sample_textures(self, material, points, normals) -> np.ndarray:
-        """(N, 3) albedo: horizontal faces map (x, y), others (along-face, z), in metres."""
-        vertical = np.abs(normals[:, 2]) <= 0.7
-        u = points[:, 0].copy()
-        v = points[:, 1].copy()
-        nv = normals[vertical]
-        norm = np.sqrt(nv[:, 0] ** 2 + nv[:, 1] ** 2) + 1e-6
-        pv = points[vertical]
-        u[vertical] = (nv[:, 0] * pv[:, 1] - nv[:, 1] * pv[:, 0]) / norm
-        v[vertical] = pv[:, 2]
+    def _texel_index(self, material, points, normals) -> np.ndarray:
+        """(N,) flat index into the texture atlas: near-horizontal faces map (x, y), others
+        (along-face, z), in metres scaled by each material's texels per metre."""
+        nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
+        px, py = points[:, 0], points[:, 1]
+        horizontal = np.abs(nz) > 0.7
+        along = (nx * py - ny * px) / (np.sqrt(nx * nx + ny * ny) + np.float32(1e-6))
+        u = np.where(horizontal, px, along)
+        v = np.where(horizontal, py, points[:, 2])
         scale = self._texel_per_m[material]
-        iu = (u * scale).astype(np.int64) % TEXTURE_SIZE
-        iv = (v * scale).astype(np.int64) % TEXTURE_SIZE
-        return self._texels[(material * TEXTURE_SIZE + iv) * TEXTURE_SIZE + iu]
+        mask = TEXTURE_SIZE - 1  # power of two: & wraps negative indices too
+        iu = (u * scale).astype(np.int32) & mask
+        iv = (v * scale).astype(np.int32) & mask
+        return (material * TEXTURE_SIZE + iv) * TEXTURE_SIZE + iu
 
-    def _shade(self, albedo, normals, dirs, inv_len, material, lighting: Lighting) -> np.ndarray:
-        """Display-space colour (N, 3) in [0, 1]: albedo x gamma-encoded Lambert + highlight."""
+    def _shade(self, albedo, tri, dirs, inv_len, cos_inc, material, origin,
+               lighting: Lighting) -> np.ndarray:
+        """Display-space colour (N, 3) in [0, 1]: albedo x gamma-encoded Lambert, plus a
+        Blinn-Phong highlight ``cos(n, h)^24`` with ``h`` halfway between light and eye.
+
+        Faces are flat and double-sided, so Lambert is computed once per triangle, with its
+        normal turned towards the camera.
+        """
         light = np.asarray(lighting.direction, np.float32)
-        lambert = np.clip(normals @ light, 0.0, None)
-        shade = (lighting.ambient + (1.0 - lighting.ambient) * lambert) * lighting.intensity
-        out = albedo * (shade ** np.float32(1 / 2.2))[:, None]
-        shiny = np.flatnonzero(self._shininess[material] > 0)
-        if len(shiny):
-            half = light[None, :] - dirs[shiny] * inv_len[shiny, None]
-            half /= np.linalg.norm(half, axis=1, keepdims=True)
-            spec = np.clip(np.einsum("ij,ij->i", normals[shiny], half), 0.0, 1.0) ** 24
-            out[shiny] += (0.6 * lighting.intensity * self._shininess[material[shiny]]
-                           * spec)[:, None]
-        return np.clip(out, 0.0, 1.0)
+        towards = np.sign(np.einsum("ij,ij->i", self._tri_normals, origin - self._tri_v0))
+        n_dot_l_tri = np.append((self._tri_normals @ light) * towards, 0.0).astype(np.float32)
+        shade_tri = ((lighting.ambient + (1.0 - lighting.ambient) * np.clip(n_dot_l_tri, 0, None))
+                     * lighting.intensity) ** (1 / 2.2)
+        out = albedo * shade_tri.astype(np.float32)[tri][:, None]
+        # n.h = (n.l + n.e) / |l + e| with e = -d / |d| the unit vector towards the eye.
+        n_dot_h = (n_dot_l_tri[tri] + cos_inc) / np.sqrt(
+            np.maximum(2.0 - 2.0 * (dirs @ light) * inv_len, np.float32(1e-6)))
+        spec = np.clip(n_dot_h, 0.0, 1.0) ** 24 * (0.6 * lighting.intensity) * \
+            self._shininess[material]
+        out += spec[:, None]
+        return np.clip(out, 0.0, 1.0, out=out)

@@ -8,8 +8,8 @@ where they come from:
   cameras for best performance", and Grunnet-Jepsen et al., "Intel RealSense D400 series
   depth accuracy"), with subpixel RMS ``s = 0.08 px`` for a well-lit textured scene and
   baseline ``B = 0.050 m`` (D435 datasheet). The noise is added in disparity
-  (``d = f B / z``), part white and part spatially correlated (the stereo matcher's 7x7
-  correlation window), normalised so that its per-pixel RMS is exactly ``s``.
+  (``d = f B / z``): white noise mixed with its own blur (spatial correlation from the
+  stereo matcher's 7x7 window), normalised so that its per-pixel RMS is exactly ``s``.
 - Depth warp: a smooth per-unit disparity bias field of RMS ``warp_rms_px`` (factory
   calibration residual; the datasheet allows about 2 % of z at 2 m), fixed by ``serial``.
 - Stereo shadow: background points seen by the left imager but hidden from the right one
@@ -28,12 +28,22 @@ where they come from:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
 from scipy.special import ndtr
 
 from stairsense.types import CameraIntrinsics
+
+
+@lru_cache(maxsize=8)
+def _warp_field(serial: int, rms_px: float, shape: tuple[int, int]) -> np.ndarray:
+    rng = np.random.default_rng([serial, 435])
+    coarse = rng.standard_normal((4, 5)).astype(np.float32) * np.float32(rms_px)
+    field = cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC)
+    field.flags.writeable = False
+    return field
 
 
 @dataclass
@@ -94,9 +104,7 @@ class D435Sensor:
 
     def warp_field(self, shape: tuple[int, int]) -> np.ndarray:
         """(H, W) smooth disparity bias (px) of this unit: the same for every frame."""
-        rng = np.random.default_rng([self.serial, 435])
-        coarse = rng.standard_normal((4, 5)).astype(np.float32) * self.warp_rms_px
-        return cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC)
+        return _warp_field(self.serial, self.warp_rms_px, shape)
 
     def apply(self, depth_m: np.ndarray, intrinsics: CameraIntrinsics, surface: SurfaceInfo,
               rng: np.random.Generator) -> np.ndarray:
@@ -113,11 +121,11 @@ class D435Sensor:
         disparity = np.where(hit, fb / np.where(hit, z, 1.0), np.float32(0.0))
 
         white = rng.standard_normal((h, w), dtype=np.float32)
-        smooth = cv2.GaussianBlur(rng.standard_normal((h, w), dtype=np.float32), (0, 0),
-                                  self.correlation_sigma_px)
-        smooth *= np.float32(1.0 / max(float(smooth.std()), 1e-6))
+        smooth = cv2.GaussianBlur(white, (0, 0), self.correlation_sigma_px)
         a = np.float32(self.correlated_fraction)
-        noise = (np.sqrt(1 - a * a) * white + a * smooth) * np.float32(self.subpixel_rms_px)
+        noise = np.sqrt(1 - a * a) * white + a * smooth * np.float32(
+            1.0 / max(float(smooth.std()), 1e-6))
+        noise *= np.float32(self.subpixel_rms_px / max(float(noise.std()), 1e-6))
         measured = disparity + noise + self.warp_field((h, w))
         with np.errstate(divide="ignore", invalid="ignore"):
             z = np.where(hit & (measured > 0), fb / measured, np.float32(np.nan))
@@ -170,7 +178,8 @@ class D435Sensor:
         p[surface.wet] = 1.0
         h, w = z.shape
         step = max(1, int(round(self.dropout_blob_px)))
-        coarse = rng.standard_normal((h // step + 1, w // step + 1), dtype=np.float32)
-        field = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_LINEAR)
-        field *= np.float32(1.0 / max(float(field.std()), 1e-6))
-        return ndtr(field) < p
+        # Uniform deviates, correlated over blobs: Gaussian at coarse resolution through its
+        # CDF, then interpolated (interpolation narrows the spread little at this ratio).
+        coarse = ndtr(rng.standard_normal((h // step + 1, w // step + 1), dtype=np.float32))
+        field = cv2.resize(coarse.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
+        return field < p
