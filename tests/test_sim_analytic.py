@@ -178,3 +178,17 @@ def test_obstacle_occludes_edges_and_gets_a_box():
     u0, v0, u1, v1 = person[0]["box"]
     assert u0 < CAM.width / 2 < u1
     assert all(e["visible_length_m"] < 1.2 for e in extra["edges"][:3])
+
+
+def test_meshes_have_outward_normals():
+    """Every closed part's triangles face away from its centre (lighting and labels rely on
+    it): boxes, prisms of both windings, cylinders, spheres and the xz-plane prisms."""
+    from stairsense.sim.mesh import box, cylinder, sphere, triangle_normals
+
+    parts = [box((1, 2, 3), (1, 1, 1)), cylinder(0.3, 0, 1, (2, 0)), sphere(0.5, (0, 0, 2)),
+             scenes._prism_xz([(0, 0), (2, 0.3), (3, 0.3), (3, 0)], -1, 1),
+             scenes._prism_xz([(0, 0), (3, 0), (3, 0.3), (2, 0.3)], -1, 1)]
+    for v, t in parts:
+        n = triangle_normals(v, t)
+        outward = (v[t].mean(axis=1) - v.mean(axis=0))
+        assert np.all(np.einsum("ij,ij->i", n, outward) > 0)

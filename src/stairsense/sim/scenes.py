@@ -598,8 +598,13 @@ def build_negative(rng: np.random.Generator, family: str) -> Scene:
 
 
 def _prism_xz(poly_xz, y0: float, y1: float):
-    """Prism over a convex polygon in the xz plane (counter-clockwise seen from -y)."""
-    v, t = prism(np.asarray(poly_xz, dtype=np.float64), y0, y1)
+    """Prism over a convex polygon in the xz plane, extruded along y, outward triangles."""
+    poly = np.asarray(poly_xz, dtype=np.float64)
+    x, z = poly[:, 0], poly[:, 1]
+    if np.dot(x, np.roll(z, -1)) - np.dot(z, np.roll(x, -1)) < 0:  # make it counter-clockwise
+        poly = poly[::-1]
+    v, t = prism(poly, y0, y1)
+    # Swapping the y and z axes mirrors the prism: reverse the winding to keep it outward.
     return v[:, [0, 2, 1]], t[:, ::-1]
 
 
