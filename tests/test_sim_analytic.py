@@ -7,14 +7,14 @@ import pytest
 
 pytest.importorskip("open3d", reason="the simulator needs the sim extra (Open3D)")
 
-from stairsense.geometry import project_points, rotation_from_pitch_roll  # noqa: E402
-from stairsense.sim import scenes  # noqa: E402
-from stairsense.sim.generate import CAMERA_PRESETS  # noqa: E402
-from stairsense.sim.materials import MaterialSet  # noqa: E402
-from stairsense.sim.mesh import SceneMesh, aabb  # noqa: E402
-from stairsense.sim.render import CameraPose, Lighting, Renderer  # noqa: E402
-from stairsense.sim.sensor import D435Sensor, IdealSensor  # noqa: E402
-from stairsense.sim.truth import LABEL_RISER_BASE, LABEL_TREAD_BASE, frame_truth  # noqa: E402
+from stairsense.geometry import project_points, rotation_from_pitch_roll
+from stairsense.sim import scenes
+from stairsense.sim.generate import CAMERA_PRESETS
+from stairsense.sim.materials import MaterialSet
+from stairsense.sim.mesh import SceneMesh, aabb
+from stairsense.sim.render import CameraPose, Lighting, Renderer
+from stairsense.sim.sensor import D435Sensor, IdealSensor
+from stairsense.sim.truth import LABEL_RISER_BASE, LABEL_TREAD_BASE, frame_truth
 
 CAM = CAMERA_PRESETS["d435-640x480"]
 LIGHT = Lighting(direction=np.array([0.3, 0.2, 0.93]))
@@ -31,7 +31,10 @@ def _scene(*boxes, material="concrete"):
     return scenes.Scene(family="test", mesh=mesh, materials=materials)
 
 
-def _render(scene, pose, sensor=IdealSensor(), seed=0, camera=CAM):
+IDEAL = IdealSensor()
+
+
+def _render(scene, pose, sensor=IDEAL, seed=0, camera=CAM):
     rng = np.random.default_rng(seed)
     result = Renderer(scene).render(pose, camera, LIGHT, rng)
     return result, sensor.apply(result.depth_ideal_m, camera, result.surface, rng)
@@ -41,7 +44,7 @@ def test_floor_plane_depth_matches_ray_plane_intersection():
     height, pitch, roll = 1.1, 30.0, 4.0
     scene = _scene(((-50, -50, -0.1), (50, 50, 0.0), "floor"))
     pose = CameraPose(np.array([0.0, 0.0, height]), 0.0, pitch, roll)
-    result, depth = _render(scene, pose)
+    _, depth = _render(scene, pose)
     rot = rotation_from_pitch_roll(pitch, roll)
     u, v = np.meshgrid(np.arange(CAM.width), np.arange(CAM.height))
     rays = np.stack([(u - CAM.cx) / CAM.fx, (v - CAM.cy) / CAM.fy, np.ones(u.shape)], -1)
@@ -146,7 +149,7 @@ def test_label_image_edges_lie_on_truth_nosing_lines():
     scene = _stairs("up", heading_deg=0.0, lateral_m=0.0)
     pose = CameraPose(np.array([0.0, 0.0, 1.2]), 0.0, 30.0, 0.0)
     result, _ = _render(scene, pose)
-    labels, report, extra = frame_truth(scene, Renderer(scene), pose, CAM, result)
+    labels, _, extra = frame_truth(scene, Renderer(scene), pose, CAM, result)
     rot = rotation_from_pitch_roll(30.0, 0.0)
     checked = 0
     for edge in extra["edges"]:
@@ -172,10 +175,10 @@ def test_obstacle_occludes_edges_and_gets_a_box():
     scene.objects[inst] = "person"
     pose = CameraPose(np.array([0.0, 0.0, 1.0]), 0.0, 25.0, 0.0)
     result, _ = _render(scene, pose)
-    labels, report, extra = frame_truth(scene, Renderer(scene), pose, CAM, result)
+    _, _, extra = frame_truth(scene, Renderer(scene), pose, CAM, result)
     person = [b for b in extra["boxes"] if b["class"] == "person"]
     assert len(person) == 1 and person[0]["pixels"] > 1000
-    u0, v0, u1, v1 = person[0]["box"]
+    u0, _, u1, _ = person[0]["box"]
     assert u0 < CAM.width / 2 < u1
     assert all(e["visible_length_m"] < 1.2 for e in extra["edges"][:3])
 

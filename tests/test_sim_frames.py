@@ -8,16 +8,16 @@ import pytest
 pytest.importorskip("open3d", reason="the simulator needs the sim extra (Open3D)")
 jsonschema = pytest.importorskip("jsonschema")
 
-from stairsense.io import load_frame, read_camera  # noqa: E402
-from stairsense.sim.dataset import write_dataset  # noqa: E402
-from stairsense.sim.generate import (  # noqa: E402
+from stairsense.io import load_frame, read_camera
+from stairsense.sim.dataset import write_dataset
+from stairsense.sim.generate import (
     NEGATIVE_FAMILIES,
     STAIR_KINDS,
     render_frame,
     render_sequence,
 )
-from stairsense.sim.truth import LABEL_TREAD_BASE  # noqa: E402
-from stairsense.types import StairReport  # noqa: E402
+from stairsense.sim.truth import LABEL_TREAD_BASE
+from stairsense.types import StairReport
 
 CAMERA = "d435-640x480"
 

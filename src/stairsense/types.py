@@ -8,8 +8,9 @@ the floor below the optical centre. Reports give distances and headings in the f
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -77,7 +78,7 @@ class CameraIntrinsics:
                 raise InputError(f"gravity must be a unit vector, its length is {norm:.3f}", path)
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any], path=None) -> "CameraIntrinsics":
+    def from_dict(cls, d: Mapping[str, Any], path=None) -> CameraIntrinsics:
         """Parse a SPEC camera object; ``path`` only names the file in error messages."""
         if not isinstance(d, Mapping):
             raise InputError("camera JSON must be an object", path)
@@ -126,7 +127,7 @@ class CameraIntrinsics:
         """(height, width) of the images these intrinsics describe."""
         return (self.height, self.width)
 
-    def with_gravity(self, gravity) -> "CameraIntrinsics":
+    def with_gravity(self, gravity) -> CameraIntrinsics:
         g = None if gravity is None else tuple(float(x) for x in gravity)
         return CameraIntrinsics(self.width, self.height, self.fx, self.fy, self.cx, self.cy,
                                 self.depth_scale, g)
@@ -289,7 +290,7 @@ class StairReport:
         return d
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any], path=None) -> "StairReport":
+    def from_dict(cls, d: Mapping[str, Any], path=None) -> StairReport:
         if not isinstance(d, Mapping):
             raise InputError("a report must be a JSON object", path)
         for key in ("label", "stairs", "method"):

@@ -180,7 +180,10 @@ def describe_dataset(path: Path) -> list[str]:
         raise InputError(f"folder holds no {MANIFEST}; not a simulator data set", path)
     manifest = _read_json(manifest_path)
     needed = ("preset", "seed", "frames", "labels", "families", "stems")
-    if not isinstance(manifest, dict) or any(k not in manifest for k in needed):
+    if (not isinstance(manifest, dict) or any(k not in manifest for k in needed)
+            or not isinstance(manifest["labels"], dict)
+            or not isinstance(manifest["families"], dict)
+            or not isinstance(manifest["stems"], list)):
         raise InputError(f"not a simulator data set manifest (needs {', '.join(needed)})",
                          manifest_path)
     stems = manifest["stems"]
@@ -238,7 +241,6 @@ def run(args: argparse.Namespace) -> int:
         try:
             heading, *facts = describe(path)
         except InputError as err:
-            sys.stdout.flush()
             print(f"stairsense: error: {err}", file=sys.stderr)
             status = 2
             continue

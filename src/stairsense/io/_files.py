@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 
 from stairsense.errors import InputError
+from stairsense.io._native import native_stderr_captured
 
 
 def read_bytes(path) -> bytes:
@@ -38,10 +40,17 @@ def write_bytes(path, data: bytes) -> None:
 
 
 def read_image(path, flags: int) -> np.ndarray:
-    """Decode the PNG/JPEG ``path`` with ``cv2.imdecode`` ``flags`` (channels in BGR order)."""
-    image = cv2.imdecode(np.frombuffer(read_bytes(path), dtype=np.uint8), flags)
+    """Decode the PNG/JPEG ``path`` with ``cv2.imdecode`` ``flags`` (channels in BGR order).
+
+    A corrupt file gives one InputError; the codec's own messages on stderr are dropped then
+    (and passed through when the image decodes after all, e.g. libpng warnings).
+    """
+    data = np.frombuffer(read_bytes(path), dtype=np.uint8)
+    with native_stderr_captured() as native:
+        image = cv2.imdecode(data, flags)
     if image is None:
         raise InputError("not a readable image (corrupt or truncated?)", path)
+    sys.stderr.write("".join(native))
     return image
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from stairsense.geometry import rotation_from_pitch_roll
 from stairsense.sim import scenes
 from stairsense.sim.render import CameraPose, Lighting, Renderer
-from stairsense.sim.scenes import Scene, StairParams
+from stairsense.sim.scenes import Scene
 from stairsense.sim.sensor import D435Sensor, IdealSensor
 from stairsense.sim.truth import frame_truth
 from stairsense.types import CameraIntrinsics, Frame, StairReport

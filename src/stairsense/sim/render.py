@@ -71,7 +71,7 @@ class Lighting:
     background: tuple = (0.55, 0.6, 0.65)
 
     @classmethod
-    def sample(cls, rng: np.random.Generator) -> "Lighting":
+    def sample(cls, rng: np.random.Generator) -> Lighting:
         elevation = np.radians(rng.uniform(25, 85))
         azimuth = rng.uniform(0, 2 * np.pi)
         d = np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),

@@ -9,6 +9,7 @@ may then move the camera (sequences). Staircases record their step edges as a
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from itertools import pairwise
 
 import numpy as np
 
@@ -410,7 +411,7 @@ def _spiral(mesh, p: StairParams, levels, style: StepStyle) -> Flight:
         a1 = a0 + (alpha if i < n else max(alpha, np.pi / 2))
         edges = np.linspace(a0, a1, int(np.ceil((a1 - a0) / np.radians(12))) + 1)
         riser_normal = np.array([np.sin(a0), -np.cos(a0)])
-        for b0, b1 in zip(edges[:-1], edges[1:]):
+        for b0, b1 in pairwise(edges):
             quad = np.array([[r_in * np.cos(b0), r_in * np.sin(b0)],
                              [r_out * np.cos(b0), r_out * np.sin(b0)],
                              [r_out * np.cos(b1), r_out * np.sin(b1)],

@@ -177,7 +177,7 @@ class D435Sensor:
                          0.0, 1.0) * 0.6
         p[surface.wet] = 1.0
         h, w = z.shape
-        step = max(1, int(round(self.dropout_blob_px)))
+        step = max(1, round(self.dropout_blob_px))
         # Uniform deviates, correlated over blobs: Gaussian at coarse resolution through its
         # CDF, then interpolated (interpolation narrows the spread little at this ratio).
         coarse = ndtr(rng.standard_normal((h // step + 1, w // step + 1), dtype=np.float32))
