@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stairsense.geometry import rotation_from_pitch_roll
+from stairsense.sim._kernels import shade_pixels
 from stairsense.sim.materials import TEXTURE_SIZE
 from stairsense.sim.mesh import rotation_z, triangle_normals
 from stairsense.sim.scenes import Scene
@@ -88,7 +89,7 @@ class RenderResult:
 
     ``depth_ideal_m``: exact z-depth (NaN: nothing hit); ``color``: uint8 RGB;
     ``kind``/``step``/``instance``: the hit triangle's tags (-1 / 0 / 0 where nothing was
-    hit); ``points_world_m``: (H, W, 3) hit points; ``surface``: what the sensor model needs.
+    hit); ``surface``: what the sensor model needs.
     """
 
     depth_ideal_m: np.ndarray
@@ -96,7 +97,6 @@ class RenderResult:
     kind: np.ndarray
     step: np.ndarray
     instance: np.ndarray
-    points_world_m: np.ndarray
     surface: SurfaceInfo
 
 
@@ -145,69 +145,36 @@ class Renderer:
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
         t_hit = hits["t_hit"].numpy()
-        hit = np.isfinite(t_hit)
-        # Whole-image arithmetic (cheaper than gathering hit pixels); misses index the
-        # sentinel triangle past the end of the tag arrays and are masked at the end.
-        tri = np.minimum(hits["primitive_ids"].numpy(), self._num_triangles).astype(np.intp)
-        normals = hits["primitive_normals"].numpy()
-        points = d * np.where(hit, t_hit, np.float32(0.0))[:, None]
-        points += origin
-        cos_inc = np.abs(np.einsum("ij,ij->i", normals, d)) * inv_len
-
-        material = self._material[tri]
-        texel = self._texel_index(material, points, normals)
-        albedo = self._texels.take(texel, axis=0)
-        color = self._shade(albedo, tri, d, inv_len, cos_inc, material, origin, lighting)
-        color[~hit] = np.asarray(lighting.background, np.float32) * lighting.intensity ** (1 / 2.2)
-        color *= 255.0
-        color += rng.integers(-2, 3, size=color.shape, dtype=np.int8)
-        color_u8 = np.clip(color, 0, 255, out=color).astype(np.uint8).reshape(h, w, 3)
-
-        points[~hit] = np.nan
-        surface = SurfaceInfo(
-            cos_incidence=np.where(hit, cos_inc, np.float32(1.0)).reshape(h, w),
-            albedo=self._grey.take(texel).reshape(h, w),
-            shininess=self._shininess[material].reshape(h, w),
-            wet=self._wet[material].reshape(h, w))
-        return RenderResult(depth_ideal_m=np.where(hit, t_hit, np.float32(np.nan)).reshape(h, w),
-                            color=color_u8, kind=self._kind[tri].reshape(h, w),
-                            step=self._step[tri].reshape(h, w),
-                            instance=self._instance[tri].reshape(h, w),
-                            points_world_m=points.reshape(h, w, 3), surface=surface)
-
-    def _texel_index(self, material, points, normals) -> np.ndarray:
-        """(N,) flat index into the texture atlas: near-horizontal faces map (x, y), others
-        (along-face, z), in metres scaled by each material's texels per metre."""
-        nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
-        px, py = points[:, 0], points[:, 1]
-        horizontal = np.abs(nz) > 0.7
-        along = (nx * py - ny * px) / (np.sqrt(nx * nx + ny * ny) + np.float32(1e-6))
-        u = np.where(horizontal, px, along)
-        v = np.where(horizontal, py, points[:, 2])
-        scale = self._texel_per_m[material]
-        mask = TEXTURE_SIZE - 1  # power of two: & wraps negative indices too
-        iu = (u * scale).astype(np.int32) & mask
-        iv = (v * scale).astype(np.int32) & mask
-        return (material * TEXTURE_SIZE + iv) * TEXTURE_SIZE + iu
-
-    def _shade(self, albedo, tri, dirs, inv_len, cos_inc, material, origin,
-               lighting: Lighting) -> np.ndarray:
-        """Display-space colour (N, 3) in [0, 1]: albedo x gamma-encoded Lambert, plus a
-        Blinn-Phong highlight ``cos(n, h)^24`` with ``h`` halfway between light and eye.
-
-        Faces are flat and double-sided, so Lambert is computed once per triangle, with its
-        normal turned towards the camera.
-        """
+        n = h * w
+        color = np.empty((n, 3), dtype=np.uint8)
+        cos_inc = np.empty(n, dtype=np.float32)
+        grey = np.empty(n, dtype=np.float32)
+        tri = np.empty(n, dtype=np.intp)
         light = np.asarray(lighting.direction, np.float32)
+        n_dot_l_tri, shade_tri = self._triangle_shading(origin, light, lighting)
+        noise = rng.integers(-2, 3, size=(n, 3), dtype=np.int8)
+        background = (np.asarray(lighting.background, np.float32)
+                      * np.float32(lighting.intensity ** (1 / 2.2)))
+        shade_pixels(t_hit, hits["primitive_ids"].numpy(), hits["primitive_normals"].numpy(),
+                     d, inv_len, origin, self._num_triangles, self._material, shade_tri,
+                     n_dot_l_tri, self._texel_per_m, self._shininess, self._texels, self._grey,
+                     TEXTURE_SIZE, background, light, np.float32(0.6 * lighting.intensity),
+                     noise, color, cos_inc, grey, tri)
+        hit = tri < self._num_triangles
+        material = self._material[tri]
+        surface = SurfaceInfo(cos_incidence=cos_inc.reshape(h, w), albedo=grey.reshape(h, w),
+                              shininess=self._shininess[material].reshape(h, w),
+                              wet=self._wet[material].reshape(h, w))
+        return RenderResult(depth_ideal_m=np.where(hit, t_hit, np.float32(np.nan)).reshape(h, w),
+                            color=color.reshape(h, w, 3), kind=self._kind[tri].reshape(h, w),
+                            step=self._step[tri].reshape(h, w),
+                            instance=self._instance[tri].reshape(h, w), surface=surface)
+
+    def _triangle_shading(self, origin, light, lighting: Lighting):
+        """Per triangle (plus the miss sentinel): n.l with the normal turned towards the
+        camera (faces are flat and double-sided), and the gamma-encoded Lambert shade."""
         towards = np.sign(np.einsum("ij,ij->i", self._tri_normals, origin - self._tri_v0))
-        n_dot_l_tri = np.append((self._tri_normals @ light) * towards, 0.0).astype(np.float32)
-        shade_tri = ((lighting.ambient + (1.0 - lighting.ambient) * np.clip(n_dot_l_tri, 0, None))
-                     * lighting.intensity) ** (1 / 2.2)
-        out = albedo * shade_tri.astype(np.float32)[tri][:, None]
-        # n.h = (n.l + n.e) / |l + e| with e = -d / |d| the unit vector towards the eye.
-        n_dot_h = (n_dot_l_tri[tri] + cos_inc) / np.sqrt(
-            np.maximum(2.0 - 2.0 * (dirs @ light) * inv_len, np.float32(1e-6)))
-        spec = np.clip(n_dot_h, 0.0, 1.0) ** 24 * (0.6 * lighting.intensity) * \
-            self._shininess[material]
-        out += spec[:, None]
-        return np.clip(out, 0.0, 1.0, out=out)
+        n_dot_l = np.append((self._tri_normals @ light) * towards, 0.0).astype(np.float32)
+        shade = ((lighting.ambient + (1.0 - lighting.ambient) * np.clip(n_dot_l, 0.0, None))
+                 * lighting.intensity) ** (1 / 2.2)
+        return n_dot_l, shade.astype(np.float32)
