@@ -19,24 +19,17 @@ DEFAULT_PRESET = "mixed"
 DEFAULT_SENSOR = "d435"
 
 
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
-
-
-def seed_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must not be negative, got {value}")
-    return value
+def int_at_least(minimum: int):
+    """An argparse type: a whole number >= ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+        return value
+    return parse
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,9 +41,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, type=Path, metavar="DIR",
                         help="output folder (created if missing; files of the same names "
                              "are overwritten)")
-    parser.add_argument("--n", required=True, type=positive_int, metavar="N",
+    parser.add_argument("--n", required=True, type=int_at_least(1), metavar="N",
                         help="number of frames")
-    parser.add_argument("--seed", type=seed_int, default=0, metavar="S",
+    parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
                         help="random seed; the same seed gives the same frames (default 0)")
     parser.add_argument("--preset", choices=list(PRESETS), default=DEFAULT_PRESET,
                         help=f"scene recipe (default {DEFAULT_PRESET}; see below)")
