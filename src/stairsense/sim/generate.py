@@ -86,7 +86,6 @@ class SimFrame:
     frame: Frame
     truth: StairReport
     labels: np.ndarray
-    depth_ideal_m: np.ndarray
 
 
 def _choice(rng: np.random.Generator, weights: dict) -> str:
@@ -215,7 +214,7 @@ def _render_frame(scene: Scene, renderer: Renderer, pose: CameraPose,
     report.extra = {"truth": extra}
     frame = Frame(depth_m=depth, intrinsics=camera, color=render.color, timestamp_s=timestamp_s,
                   source=source, index=index)
-    return SimFrame(frame=frame, truth=report, labels=labels, depth_ideal_m=render.depth_ideal_m)
+    return SimFrame(frame=frame, truth=report, labels=labels)
 
 
 def make_sensor(name: str, serial: int):

@@ -24,10 +24,6 @@ class Material:
     shininess: float = 0.0
     wet: bool = False
 
-    @property
-    def mean_albedo(self) -> float:
-        return float(self.texture.mean())
-
 
 def _smooth_noise(rng: np.random.Generator, size: int, cells: int) -> np.ndarray:
     """(size, size) tileable noise in [0, 1] with about ``cells`` blobs across."""

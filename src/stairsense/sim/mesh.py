@@ -144,11 +144,6 @@ def rotation_y(angle_rad: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rotation_x(angle_rad: float) -> np.ndarray:
-    c, s = np.cos(angle_rad), np.sin(angle_rad)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
 def triangle_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(T, 3) unit normals of the triangles (right-hand rule)."""
     v = vertices[triangles]

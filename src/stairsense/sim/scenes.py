@@ -76,7 +76,6 @@ class _Frame2D:
 
     def __init__(self, origin_xy, angle_rad: float):
         self.origin = np.asarray(origin_xy, dtype=np.float64)
-        self.angle = float(angle_rad)
         self.rotation = rotation_z(angle_rad)
 
     def points(self, local_xyz) -> np.ndarray:
