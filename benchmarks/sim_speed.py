@@ -1,6 +1,6 @@
 """Simulator speed: median ms per frame and per stage, single thread.
 
-    OMP_NUM_THREADS=1 python benchmarks/sim_speed.py [--n 40] [--camera d435-640x480]
+    OMP_NUM_THREADS=1 taskset -c 1 python benchmarks/sim_speed.py [--n 80] [--camera d435-640x480]
 
 Stages: scene (procedural meshes, materials), render (ray cast, shading), sensor (D435
 model), truth (labels, edges, boxes), write (five files per frame, PNG compression 1).

@@ -28,9 +28,13 @@ class Material:
 def _smooth_noise(rng: np.random.Generator, size: int, cells: int) -> np.ndarray:
     """(size, size) tileable noise in [0, 1] with about ``cells`` blobs across."""
     coarse = rng.random((cells, cells)).astype(np.float32)
-    tiled = np.tile(coarse, (3, 3))
-    big = cv2.resize(tiled, (3 * size, 3 * size), interpolation=cv2.INTER_CUBIC)
-    return np.clip(big[size:2 * size, size:2 * size], 0.0, 1.0)
+    # Bicubic upsampling (pixel-centre aligned) of the coarse grid with two cells of
+    # wrap-around padding, so that the kernel reaches across the tile's seams.
+    s = cells / size
+    to_source = np.array([[s, 0.0, 0.5 * s - 0.5 + 2], [0.0, s, 0.5 * s - 0.5 + 2]])
+    fine = cv2.warpAffine(np.pad(coarse, 2, mode="wrap"), to_source, (size, size),
+                          flags=cv2.INTER_CUBIC | cv2.WARP_INVERSE_MAP)
+    return np.clip(fine, 0.0, 1.0)
 
 
 def _colour(rng: np.random.Generator, lo: float, hi: float, tint: float = 0.15) -> np.ndarray:

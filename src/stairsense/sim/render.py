@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stairsense.geometry import rotation_from_pitch_roll
-from stairsense.sim._kernels import shade_pixels
+from stairsense.sim._kernels import shade_pixels, world_rays
 from stairsense.sim.materials import TEXTURE_SIZE
 from stairsense.sim.mesh import rotation_z, triangle_normals
 from stairsense.sim.scenes import Scene
@@ -30,20 +30,6 @@ def _open3d():
         raise ImportError("the simulator needs Open3D: pip install 'stairsense[sim]' "
                           f"(and Debian's libusb-1.0-0): {err}") from None
     return open3d
-
-
-def _world_rays(intrinsics: CameraIntrinsics, world_from_camera: np.ndarray,
-                out: np.ndarray) -> np.ndarray:
-    """Write (H*W, 3) world-frame pixel rays with unit camera z into ``out``; return their
-    (H*W,) inverse lengths. Built from per-column and per-row terms (no (H, W, 3) temp)."""
-    h, w = intrinsics.height, intrinsics.width
-    x = (np.arange(w, dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(intrinsics.fx)
-    y = (np.arange(h, dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(intrinsics.fy)
-    r = world_from_camera.astype(np.float32)
-    grid = out.reshape(h, w, 3)
-    for k in range(3):
-        np.add.outer(y * r[k, 1] + r[k, 2], x * r[k, 0], out=grid[..., k])
-    return (1.0 / np.sqrt(np.add.outer(y * y + 1.0, x * x))).reshape(-1)
 
 
 @dataclass
@@ -106,11 +92,11 @@ class Renderer:
     def __init__(self, scene: Scene, threads: int = 1):
         o3d = _open3d()
         arrays = scene.mesh.arrays()
-        self._num_triangles = len(arrays["triangles"])
-        # Per-triangle tags plus one sentinel entry for rays that hit nothing.
-        self._kind = np.append(arrays["kind"], -1).astype(np.int16)
-        self._step = np.append(arrays["step"], 0).astype(np.int16)
-        self._instance = np.append(arrays["instance"], 0).astype(np.int32)
+        # Per-triangle tags (kind, step, instance) and materials, plus one sentinel entry
+        # for rays that hit nothing.
+        self._tags = np.vstack([np.column_stack([arrays["kind"], arrays["step"],
+                                                 arrays["instance"]]),
+                                [(-1, 0, 0)]]).astype(np.int32)
         self._material = np.append(arrays["material"], 0).astype(np.intp)
         self._threads = threads
         self._scene = o3d.t.geometry.RaycastingScene(nthreads=threads)
@@ -139,36 +125,36 @@ class Renderer:
         h, w = intrinsics.height, intrinsics.width
         origin = np.asarray(pose.position_m, dtype=np.float32)
         rays = np.empty((h * w, 6), dtype=np.float32)
-        rays[:, :3] = origin
-        d = rays[:, 3:]
-        inv_len = _world_rays(intrinsics, pose.world_from_camera(), d)
+        inv_len = np.empty(h * w, dtype=np.float32)
+        x = (np.arange(w, dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(intrinsics.fx)
+        y = (np.arange(h, dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(intrinsics.fy)
+        world_rays(pose.world_from_camera().astype(np.float32), origin, x, y, rays, inv_len)
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
-        t_hit = hits["t_hit"].numpy()
         n = h * w
+        depth = np.empty(n, dtype=np.float32)
         color = np.empty((n, 3), dtype=np.uint8)
         cos_inc = np.empty(n, dtype=np.float32)
         grey = np.empty(n, dtype=np.float32)
-        tri = np.empty(n, dtype=np.intp)
+        shininess = np.empty(n, dtype=np.float32)
+        wet = np.empty(n, dtype=bool)
+        tags = np.empty((3, n), dtype=np.int32).T  # column-major: each tag contiguous
         light = np.asarray(lighting.direction, np.float32)
         n_dot_l_tri, shade_tri = self._triangle_shading(origin, light, lighting)
-        noise = rng.integers(-2, 3, size=(n, 3), dtype=np.int8)
         background = (np.asarray(lighting.background, np.float32)
                       * np.float32(lighting.intensity ** (1 / 2.2)))
-        shade_pixels(t_hit, hits["primitive_ids"].numpy(), hits["primitive_normals"].numpy(),
-                     d, inv_len, origin, self._num_triangles, self._material, shade_tri,
-                     n_dot_l_tri, self._texel_per_m, self._shininess, self._texels, self._grey,
-                     TEXTURE_SIZE, background, light, np.float32(0.6 * lighting.intensity),
-                     noise, color, cos_inc, grey, tri)
-        hit = tri < self._num_triangles
-        material = self._material[tri]
+        shade_pixels(hits["t_hit"].numpy(), hits["primitive_ids"].numpy(),
+                     hits["primitive_normals"].numpy(), rays[:, 3:], inv_len, origin,
+                     self._material, self._tags, shade_tri, n_dot_l_tri, self._texel_per_m,
+                     self._shininess, self._wet, self._texels, self._grey, TEXTURE_SIZE,
+                     background, light, np.float32(0.6 * lighting.intensity),
+                     np.uint64(rng.integers(2**63)), depth, color, cos_inc, grey, shininess,
+                     wet, tags)
         surface = SurfaceInfo(cos_incidence=cos_inc.reshape(h, w), albedo=grey.reshape(h, w),
-                              shininess=self._shininess[material].reshape(h, w),
-                              wet=self._wet[material].reshape(h, w))
-        return RenderResult(depth_ideal_m=np.where(hit, t_hit, np.float32(np.nan)).reshape(h, w),
-                            color=color.reshape(h, w, 3), kind=self._kind[tri].reshape(h, w),
-                            step=self._step[tri].reshape(h, w),
-                            instance=self._instance[tri].reshape(h, w), surface=surface)
+                              shininess=shininess.reshape(h, w), wet=wet.reshape(h, w))
+        kind, step, instance = (tags[:, k].reshape(h, w) for k in range(3))
+        return RenderResult(depth_ideal_m=depth.reshape(h, w), color=color.reshape(h, w, 3),
+                            kind=kind, step=step, instance=instance, surface=surface)
 
     def _triangle_shading(self, origin, light, lighting: Lighting):
         """Per triangle (plus the miss sentinel): n.l with the normal turned towards the

@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 from scipy.special import ndtr
 
+from stairsense.sim._kernels import d435_pixels
 from stairsense.types import CameraIntrinsics
 
 
@@ -41,9 +42,25 @@ from stairsense.types import CameraIntrinsics
 def _warp_field(serial: int, rms_px: float, shape: tuple[int, int]) -> np.ndarray:
     rng = np.random.default_rng([serial, 435])
     coarse = rng.standard_normal((4, 5)).astype(np.float32) * np.float32(rms_px)
-    field = cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_CUBIC)
+    # Bicubic upsampling is separable: rows and columns of the identity, resized, are the
+    # interpolation weights, so that the field is one small matrix product.
+    along_y = cv2.resize(np.eye(4, dtype=np.float32), (shape[0], 4),
+                         interpolation=cv2.INTER_CUBIC)
+    along_x = cv2.resize(np.eye(5, dtype=np.float32), (shape[1], 5),
+                         interpolation=cv2.INTER_CUBIC)
+    field = np.ascontiguousarray(along_y.T @ coarse @ along_x)
     field.flags.writeable = False
     return field
+
+
+@lru_cache(maxsize=8)
+def _blur_moments(sigma_px: float) -> tuple[float, float]:
+    """Variance of unit white noise after ``cv2.GaussianBlur`` and its covariance with the
+    noise before: the squared kernel sum and the centre weight of the kernel itself."""
+    delta = np.zeros((65, 65), np.float32)
+    delta[32, 32] = 1.0
+    kernel = cv2.GaussianBlur(delta, (0, 0), sigma_px).astype(np.float64)
+    return float((kernel ** 2).sum()), float(kernel[32, 32])
 
 
 @dataclass
@@ -110,76 +127,38 @@ class D435Sensor:
               rng: np.random.Generator) -> np.ndarray:
         """Turn an ideal (H, W) z-depth (NaN: no hit) into a D435-like measurement."""
         h, w = depth_m.shape
-        fb = np.float32(intrinsics.fx * self.baseline_m)
-        z = depth_m.astype(np.float32, copy=True)
-        hit = np.isfinite(z)
-        disparity = np.where(hit, fb / np.where(hit, z, 1.0), np.float32(0.0))
-
-        shadow = self._stereo_shadow(disparity, hit)
-        z = self._edges(z, hit, rng)
-        hit = np.isfinite(z)
-        disparity = np.where(hit, fb / np.where(hit, z, 1.0), np.float32(0.0))
-
-        white = rng.standard_normal((h, w), dtype=np.float32)
-        smooth = cv2.GaussianBlur(white, (0, 0), self.correlation_sigma_px)
-        a = np.float32(self.correlated_fraction)
-        noise = np.sqrt(1 - a * a) * white + a * smooth * np.float32(
-            1.0 / max(float(smooth.std()), 1e-6))
-        noise *= np.float32(self.subpixel_rms_px / max(float(noise.std()), 1e-6))
-        measured = disparity + noise + self.warp_field((h, w))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            z = np.where(hit & (measured > 0), fb / measured, np.float32(np.nan))
-
-        z[shadow] = np.nan
-        z[(z < self.min_z_m(intrinsics.fx)) | (z > self.max_range_m)] = np.nan
-        z[self._dropouts(z, surface, rng)] = np.nan
-        return (np.round(z / self.depth_scale) * self.depth_scale).astype(np.float32)
-
-    def _stereo_shadow(self, disparity: np.ndarray, hit: np.ndarray) -> np.ndarray:
-        """Pixels whose point the right imager cannot see (occluded by a nearer one).
-
-        Pixel u of a row maps to ``u - d[u]`` in the right image; it is hidden when some
-        u' > u maps at or left of it: ``max_{u'>u}(d[u'] - u') >= d[u] - u``.
-        """
-        cols = np.arange(disparity.shape[1], dtype=np.float32)
-        e = np.where(hit, disparity - cols, -np.inf).astype(np.float32)
-        suffix = np.maximum.accumulate(e[:, ::-1], axis=1)[:, ::-1]
-        right_max = np.full_like(e, -np.inf)
-        right_max[:, :-1] = suffix[:, 1:]
-        return hit & (right_max > e + self.shadow_tolerance_px)
-
-    def _edges(self, z: np.ndarray, hit: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        """Flying pixels and foreground fattening at depth discontinuities."""
+        z = np.ascontiguousarray(depth_m, dtype=np.float32)
         far = np.float32(1e4)
-        filled = np.where(hit, z, far)
+        filled = np.where(np.isfinite(z), z, far)
         near = cv2.erode(filled, np.ones((3, 3), np.uint8))
         back = cv2.dilate(filled, np.ones((3, 3), np.uint8))
-        edge = hit & ((back - near) > self.edge_rel_jump * near)
-        draw = rng.random(z.shape, dtype=np.float32)
-        fatten = edge & (draw < self.fattening_prob) & (near < far)
-        flying = edge & ~fatten & (draw < self.fattening_prob + self.flying_pixel_prob) & (back < far)
-        out = z.copy()
-        out[fatten] = near[fatten]
-        mix = rng.uniform(0.15, 0.85, size=int(flying.sum())).astype(np.float32)
-        out[flying] = near[flying] + mix * (back[flying] - near[flying])
-        return out
-
-    def _dropouts(self, z: np.ndarray, surface: SurfaceInfo,
-                  rng: np.random.Generator) -> np.ndarray:
-        """Blobs of lost depth where matching fails; probability per pixel from the surface."""
-        p = np.full(z.shape, self.base_dropout, np.float32)
-        p += np.clip(1.0 - surface.albedo / self.dark_albedo, 0.0, 1.0) * 0.8
-        glare = np.clip((surface.cos_incidence - 0.96) / 0.04, 0.0, 1.0)
-        p += surface.shininess * glare * 0.7
-        p += np.clip((self.grazing_cos - surface.cos_incidence) / 0.07, 0.0, 1.0)
-        with np.errstate(invalid="ignore"):
-            p += np.clip((z - self.falloff_start_m) / (self.max_range_m - self.falloff_start_m),
-                         0.0, 1.0) * 0.6
-        p[surface.wet] = 1.0
-        h, w = z.shape
+        draw = rng.random((h, w), dtype=np.float32)
+        white = rng.standard_normal((h, w), dtype=np.float32)
+        smooth = cv2.GaussianBlur(white, (0, 0), self.correlation_sigma_px)
+        white_gain, smooth_gain = self._noise_gains()
         step = max(1, round(self.dropout_blob_px))
-        # Uniform deviates, correlated over blobs: Gaussian at coarse resolution through its
+        # Uniform deviates correlated over blobs: Gaussian at coarse resolution through its
         # CDF, then interpolated (interpolation narrows the spread little at this ratio).
         coarse = ndtr(rng.standard_normal((h // step + 1, w // step + 1), dtype=np.float32))
         field = cv2.resize(coarse.astype(np.float32), (w, h), interpolation=cv2.INTER_LINEAR)
-        return field < p
+        params = np.array([self.edge_rel_jump, self.fattening_prob, self.flying_pixel_prob,
+                           self.shadow_tolerance_px, self.min_z_m(intrinsics.fx),
+                           self.max_range_m, self.base_dropout, self.dark_albedo,
+                           self.grazing_cos, self.falloff_start_m, self.depth_scale, far],
+                          dtype=np.float32)
+        out = np.empty((h, w), np.float32)
+        d435_pixels(z, near, back, draw, white, smooth, white_gain, smooth_gain, self.warp_field((h, w)),
+                    field, surface.albedo, surface.cos_incidence, surface.shininess,
+                    surface.wet, np.float32(intrinsics.fx * self.baseline_m), params, out)
+        return out
+
+    def _noise_gains(self) -> tuple[np.float32, np.float32]:
+        """Gains on white noise and on its blur whose sum has RMS ``subpixel_rms_px`` and a
+        ``correlated_fraction`` share of the blur; exact for the blur kernel in use."""
+        a = self.correlated_fraction
+        var_smooth, cov = _blur_moments(self.correlation_sigma_px)
+        b = np.sqrt(1.0 - a * a)
+        smooth_gain = a / np.sqrt(var_smooth)
+        rms = np.sqrt(b * b + a * a + 2.0 * b * smooth_gain * cov)
+        return (np.float32(self.subpixel_rms_px * b / rms),
+                np.float32(self.subpixel_rms_px * smooth_gain / rms))
