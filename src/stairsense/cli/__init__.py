@@ -1,7 +1,9 @@
 """The ``stairsense`` command line: one module per subcommand.
 
 Each subcommand module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
-``run(args) -> int``; add it to :data:`COMMANDS` to make it a subcommand.
+``run(args) -> int``; add it to :data:`COMMANDS` to make it a subcommand. Only the chosen
+subcommand's ``add_arguments`` runs (some import heavy modules for their choices: ``sim``
+the simulator), so a command's process holds only what that command needs.
 
 Mistakes in user input (bad files, bad arguments) print one line on stderr and exit with
 code 2, never a traceback; set ``STAIRSENSE_TRACEBACK=1`` to see the traceback anyway.
@@ -15,10 +17,10 @@ import sys
 from collections.abc import Sequence
 
 from stairsense import __version__
-from stairsense.cli import info, sim
+from stairsense.cli import bench, detect, evaluate, info, sim
 
 PROG = "stairsense"
-COMMANDS = (sim, info)
+COMMANDS = (sim, info, detect, evaluate, bench)
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 
@@ -33,7 +35,8 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: error: {' '.join(message.split())}")
 
 
-def build_parser() -> ArgumentParser:
+def build_parser(command: str | None = None) -> ArgumentParser:
+    """The parser of every subcommand, with the arguments of ``command`` only when given."""
     parser = ArgumentParser(
         prog=PROG,
         description="Real-time stair perception for depth cameras (Intel RealSense D435/D435i).",
@@ -42,8 +45,10 @@ def build_parser() -> ArgumentParser:
     commands = parser.add_subparsers(dest="command", metavar="COMMAND",
                                      parser_class=ArgumentParser)
     for module in COMMANDS:
-        sub = commands.add_parser(module.NAME, help=module.HELP, description=(module.__doc__ or "").replace("``", ""))
-        module.add_arguments(sub)
+        sub = commands.add_parser(module.NAME, help=module.HELP,
+                                  description=(module.__doc__ or "").replace("``", ""))
+        if command in (None, module.NAME):
+            module.add_arguments(sub)
         sub.set_defaults(run=module.run)
     return parser
 
@@ -56,7 +61,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     traceback = os.environ.get("STAIRSENSE_TRACEBACK", "") not in ("", "0")
     try:
-        parser = build_parser()
+        argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+        # The first word that is no option names the subcommand (the top level has no
+        # options that take values).
+        parser = build_parser(next((a for a in argv if not a.startswith("-")), None))
         args = parser.parse_args(argv)
         if args.command is None:
             names = ", ".join(m.NAME for m in COMMANDS)

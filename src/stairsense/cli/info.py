@@ -11,7 +11,6 @@ and makes the exit code 2; the other paths are still described.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -27,7 +26,7 @@ from stairsense.io import (
     read_pclzf_color,
     read_point_cloud,
 )
-from stairsense.io._files import read_image, read_text
+from stairsense.io._files import read_image, read_json
 from stairsense.io.frames import MAX_FIT_RMS_PX
 from stairsense.types import CameraIntrinsics, StairReport
 
@@ -48,14 +47,6 @@ def _m(value: float) -> str:
 
 def _opt_m(value) -> str:
     return "-" if value is None else _m(value)
-
-
-def _read_json(path) -> object:
-    try:
-        return json.loads(read_text(path))
-    except json.JSONDecodeError as err:
-        raise InputError(f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}",
-                         path) from None
 
 
 def _camera_lines(camera: CameraIntrinsics) -> list[str]:
@@ -154,7 +145,7 @@ def describe_cloud(path: Path) -> list[str]:
 
 
 def describe_truth(path: Path) -> list[str]:
-    data = _read_json(path)
+    data = read_json(path)
     report = StairReport.from_dict(data, path)
     lines = [f"truth report (method {report.method})", f"label: {report.label}"]
     s = report.stairs
@@ -178,7 +169,7 @@ def describe_dataset(path: Path) -> list[str]:
     manifest_path = folder / MANIFEST
     if path.is_dir() and not manifest_path.is_file():
         raise InputError(f"folder holds no {MANIFEST}; not a simulator data set", path)
-    manifest = _read_json(manifest_path)
+    manifest = read_json(manifest_path)
     needed = ("preset", "seed", "frames", "labels", "families", "stems")
     if (not isinstance(manifest, dict) or any(k not in manifest for k in needed)
             or not isinstance(manifest["labels"], dict)

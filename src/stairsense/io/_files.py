@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -29,6 +30,21 @@ def read_text(path) -> str:
         return read_bytes(path).decode("utf-8")
     except UnicodeDecodeError as err:
         raise InputError(f"not a UTF-8 text file (byte {err.start})", path) from None
+
+
+def read_json(path) -> object:
+    """The parsed JSON of ``path``; InputError as :func:`read_text`, or when not valid JSON."""
+    try:
+        return json.loads(read_text(path))
+    except json.JSONDecodeError as err:
+        raise InputError(f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}",
+                         path) from None
+
+
+def write_json(path, data) -> None:
+    """Write ``data`` as indented JSON (strict: no NaN or infinity) to ``path``."""
+    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    write_bytes(path, text.encode("utf-8"))
 
 
 def write_bytes(path, data: bytes) -> None:

@@ -4,19 +4,13 @@ from __future__ import annotations
 
 import json
 
-from stairsense.errors import InputError
-from stairsense.io._files import read_text, write_bytes
+from stairsense.io._files import read_json, write_bytes
 from stairsense.types import CameraIntrinsics
 
 
 def read_camera(path) -> CameraIntrinsics:
     """Parse a SPEC camera JSON file (pixels, metres per raw depth unit, gravity down)."""
-    try:
-        data = json.loads(read_text(path))
-    except json.JSONDecodeError as err:
-        raise InputError(f"invalid JSON at line {err.lineno} column {err.colno}: {err.msg}",
-                         path) from None
-    return CameraIntrinsics.from_dict(data, path)
+    return CameraIntrinsics.from_dict(read_json(path), path)
 
 
 def write_camera(path, intrinsics: CameraIntrinsics) -> None:

@@ -114,6 +114,8 @@ def load_frame(depth_path, camera_path=None, color_path=None, index: int = 0) ->
     ``index`` is stored as the frame number. Every problem with the files raises
     :class:`InputError` naming the file.
     """
+    if not Path(depth_path).exists():  # before looking for its companions
+        raise InputError("cannot read file (no such file)", depth_path)
     suffix = Path(depth_path).suffix.lower()
     if suffix in DEPTH_SUFFIXES:
         return _image_frame(depth_path, camera_path, color_path, index)

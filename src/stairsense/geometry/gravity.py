@@ -1,0 +1,45 @@
+"""Gravity from the data, for cameras without an IMU: the dominant horizontal plane family."""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Up directions a body-worn or robot camera can have, in the camera frame (x right, y down,
+# z forward): pitched -20 (up) to 85 deg (down), rolled at most 30 deg.
+_MAX_PITCH_UP_DEG, _MAX_PITCH_DOWN_DEG, _MAX_ROLL_DEG = 20.0, 85.0, 30.0
+
+
+def plausible_up(normals: np.ndarray) -> np.ndarray:
+    """(N,) bool: unit camera-frame vectors (N, 3) that could be "up" for an upright camera."""
+    n = np.asarray(normals)
+    pitch_down = np.degrees(np.arctan2(-n[:, 2], -n[:, 1]))
+    roll = np.degrees(np.arcsin(np.clip(n[:, 0], -1.0, 1.0)))
+    return ((pitch_down > -_MAX_PITCH_UP_DEG) & (pitch_down < _MAX_PITCH_DOWN_DEG)
+            & (np.abs(roll) < _MAX_ROLL_DEG))
+
+
+def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 200,
+                sample: int = 4000) -> tuple[np.ndarray | None, float]:
+    """The up direction (unit, camera frame) as the largest family of parallel normals among
+    the plausible ones, and the share of those normals that support it.
+
+    ``normals``: (N, 3) unit normals (any NaN rows are ignored). Candidates and voters are
+    evenly strided subsets, so the result is deterministic. Returns ``(None, 0.0)`` when
+    fewer than 50 normals are plausible.
+    """
+    n = np.asarray(normals, dtype=np.float32)
+    n = n[np.isfinite(n).all(axis=1)]
+    n = n[plausible_up(n)]
+    if len(n) < 50:
+        return None, 0.0
+    voters = n[:: max(1, len(n) // sample)]
+    cands = n[:: max(1, len(n) // candidates)]
+    cos_in = np.float32(np.cos(np.radians(inlier_deg)))
+    votes = (cands @ voters.T > cos_in).sum(axis=1)
+    best = cands[int(np.argmax(votes))]
+    for _ in range(2):  # refine: mean of the inliers, twice
+        inliers = voters[voters @ best > cos_in]
+        best = inliers.mean(axis=0)
+        best /= np.linalg.norm(best)
+    support = float((voters @ best > cos_in).mean())
+    return best.astype(float), support

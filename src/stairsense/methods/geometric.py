@@ -1,0 +1,675 @@
+"""The flagship geometric stair detector: levels, step edges and a global flight fit.
+
+From one depth frame (SPEC floor frame throughout; heights relative to the camera until the
+floor is found):
+
+1. **Grid.** The depth image is thinned to about 240 x 212 points (rows kept denser than
+   columns: step edges run along image rows) and turned into camera-frame points.
+2. **Gravity.** From the camera JSON's IMU vector when given; otherwise the largest family
+   of parallel surface normals that an upright camera could call "up"
+   (:func:`stairsense.geometry.gravity.estimate_up`). Either is refined below.
+3. **Surfaces.** Points go to the floor frame and are averaged along image rows (never across
+   them, so treads and risers do not mix). A point is *flat* where its surface, followed down
+   the image column, rises less than ``flat_slope_deg``, *vertical* where it advances less
+   than ``vertical_slope_deg`` from the vertical.
+4. **Levels.** The heights of flat points form peaks (treads, landings, floors). A pooled
+   tilt fit (one slope for all levels, a height per level) removes the IMU's tilt error.
+   The floor is the level the nearest flat points lie on, 0.15-2.2 m below the camera; the
+   camera height is measured from it.
+5. **Step edges.** Walking up each image column, every change from one level to the next
+   marks a point of the edge between them: for descending stairs the nosing where the upper
+   level drops away, for ascending ones the foot of the riser. The edge lines share one
+   direction (pooled principal axis, trimmed), which gives the heading; the riser points of
+   ascending stairs, where seen, fix each foot line without the pixel-footprint bias.
+6. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
+   against the step index, with standard errors from the residuals and per-level scatter.
+   The flight is accepted when rises are regular and rise, run and 2R + T are plausible;
+   a single edge counts only as a hazard of at least ``single_step_min_rise_m``, above
+   kerb height (the simulator's truth uses the same rule at 0.12 m), and at least
+   ``single_step_min_width_m`` wide (a step across a way, not a box on a table), at most
+   0.23 m high and facing the camera within 45 deg.
+
+Frames the method cannot use (too few valid points, no floor) give ``none`` with a reason
+in ``extra["reason"]``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from stairsense.geometry.frames import floor_from_camera_rotation
+from stairsense.geometry.gravity import estimate_up
+from stairsense.geometry.organized import (
+    grid_normals,
+    grid_points,
+    grid_steps,
+    row_differences,
+    smooth_along_rows,
+)
+from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
+
+LEVEL_BIN_M = 0.01
+# D435 depth noise model (see stairsense.sim.sensor): subpixel RMS and baseline.
+STEREO_SUBPIXEL_PX, STEREO_BASELINE_M = 0.08, 0.050
+
+
+@dataclass
+class Level:
+    """A horizontal surface: ``height_m`` (relative to the camera, floor frame), the
+    standard error of that height, and how many grid points lie on it."""
+
+    height_m: float
+    height_se_m: float
+    count: int
+
+
+@dataclass
+class Edge:
+    """One step edge of the flight, in the floor frame: ``distance_m`` along the travel
+    direction, its standard error, the signed ``rise_m`` and the lateral extent seen."""
+
+    distance_m: float
+    distance_se_m: float
+    rise_m: float
+    lateral_m: tuple[float, float]
+    points: int
+
+
+class GeometricDetector:
+    """Stairs from levels and step edges of one organized depth frame (module docstring)."""
+
+    name = "geometric"
+
+    def __init__(self, grid_rows: int = 240, grid_cols: int = 212, smooth_px: int = 5,
+                 flat_slope_deg: float = 14.0, flat_noise_sigmas: float = 1.5,
+                 vertical_slope_deg: float = 30.0,
+                 level_tolerance_m: float = 0.035, min_level_points: int = 25,
+                 min_edge_points: int = 4, min_rise_m: float = 0.06, max_rise_m: float = 0.26,
+                 min_run_m: float = 0.15, max_run_m: float = 0.55,
+                 single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
+                 camera_height_range_m=(0.15, 2.2)):
+        self.grid_rows = grid_rows
+        self.grid_cols = grid_cols
+        self.smooth_px = smooth_px
+        self.flat_slope_deg = flat_slope_deg
+        self.flat_noise_sigmas = flat_noise_sigmas
+        self.vertical_slope_deg = vertical_slope_deg
+        self.level_tolerance_m = level_tolerance_m
+        self.min_level_points = min_level_points
+        self.min_edge_points = min_edge_points
+        self.min_rise_m = min_rise_m
+        self.max_rise_m = max_rise_m
+        self.min_run_m = min_run_m
+        self.max_run_m = max_run_m
+        self.single_step_min_rise_m = single_step_min_rise_m
+        self.single_step_min_width_m = single_step_min_width_m
+        self.camera_height_range_m = tuple(camera_height_range_m)
+
+    # ------------------------------------------------------------------ the pipeline
+    def detect(self, frame: Frame) -> StairReport:
+        t_start = time.perf_counter()
+        timing: dict[str, float] = {}
+
+        def lap(stage: str, since: list[float] = [t_start]) -> None:  # noqa: B006
+            now = time.perf_counter()
+            timing[stage] = (now - since[0]) * 1e3
+            since[0] = now
+
+        def none(reason: str, camera_height=None) -> StairReport:
+            timing["total"] = (time.perf_counter() - t_start) * 1e3
+            return StairReport(label="none", method=self.name, confidence=None,
+                               source=frame.source or None, frame=frame.index,
+                               camera_height_m=camera_height, timing_ms=timing,
+                               extra={"reason": reason})
+
+        if not frame.is_organized:
+            return none("unorganized point clouds are not supported by this method yet")
+        h, w = frame.depth_m.shape
+        if h < 32 or w < 32:
+            return none(f"depth image {w}x{h} is too small (at least 32x32)")
+        rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
+        cam = grid_points(frame.depth_m, frame.intrinsics, rs, cs)
+        valid = np.isfinite(cam[..., 2])
+        if valid.sum() < 0.05 * valid.size:
+            return none(f"only {valid.mean():.0%} of the depth pixels are valid")
+        lap("points")
+
+        if frame.gravity is not None:
+            up, gravity_source = -np.asarray(frame.gravity, dtype=float), "imu"
+        else:
+            normals = grid_normals(smooth_along_rows(cam, self.smooth_px), 2)
+            up, _ = estimate_up(normals[::2, ::2].reshape(-1, 3))
+            gravity_source = "estimated"
+            if up is None:
+                return none("no surface that could be the floor (gravity not found)")
+        rotation = floor_from_camera_rotation(-up)
+        pts = smooth_along_rows(cam @ rotation.T.astype(np.float32), self.smooth_px)
+        diff = row_differences(pts, 1)
+        d_xy = np.hypot(diff[..., 0], diff[..., 1])
+        d_z = np.abs(diff[..., 2])
+        # Height noise of a row difference: the sensor's z-depth noise (D435 model:
+        # z^2 * 0.08 px / (f B)), scaled by the ray's vertical share.
+        depth = cam[..., 2]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sigma_h = (depth ** 2 * (STEREO_SUBPIXEL_PX / (frame.intrinsics.fx * STEREO_BASELINE_M))
+                       * np.abs(pts[..., 2]) / np.sqrt(np.einsum("...i,...i", pts, pts)))
+            finite = np.isfinite(pts[..., 2])
+            flat = finite & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
+                             + self.flat_noise_sigmas * sigma_h)
+            vertical = finite & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
+        lap("surfaces")
+
+        levels, level_of, tilt = self._levels(pts, flat)
+        if not levels:
+            return none("no horizontal surfaces")
+        floor = self._floor(levels, level_of)
+        if floor is None:
+            return none("no floor 0.15-2.2 m below the camera")
+        camera_height = -levels[floor].height_m
+        lap("levels")
+
+        transitions = _column_transitions(level_of)
+        models = []
+        for direction in ("up", "down"):
+            chain = self._chain(levels, transitions, floor, direction)
+            if len(chain) >= 2:
+                models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
+                                           direction))
+        models.append(self._nosing_flight(pts, levels, floor))
+        models = [m for m in models if m is not None]
+        lap("edges")
+        if not models:
+            return none("no step edges", camera_height)
+        # Of the hypotheses that make a plausible flight, the one with most steps.
+        reports = [r for r in (self._report(m, camera_height, frame) for m in models) if r]
+        lap("model")
+        if not reports:
+            return none("edges do not form a plausible flight", camera_height)
+        report = max(reports, key=lambda r: (r.stairs.num_steps, r.confidence))
+        timing["total"] = (time.perf_counter() - t_start) * 1e3
+        report.timing_ms = timing
+        report.extra = {"gravity": gravity_source, "tilt_correction_deg": tilt}
+        return report
+
+    # ------------------------------------------------------------------ levels and floor
+    def _levels(self, pts: np.ndarray, flat: np.ndarray):
+        """Levels from the height histogram of flat points, with a pooled tilt fit (applied
+        to ``pts`` in place); returns (levels sorted by height, (h, w) level index or -1,
+        tilt in degrees)."""
+        idx = np.flatnonzero(flat)
+        p = pts.reshape(-1, 3)[idx]
+        keep = np.abs(p[:, 2]) < 2.6
+        idx, p = idx[keep], p[keep]
+        if len(idx) < self.min_level_points:
+            return [], None, 0.0
+        min_count = max(self.min_level_points, 0.002 * len(idx))
+        peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
+        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
+        # Pooled tilt: one (a, b) slope for all levels, removing the IMU's few tenths of a
+        # degree (heights of far levels would otherwise drift by ~1 cm per metre).
+        a, b = _pooled_tilt(p[::4], lab[::4], len(peaks))  # two slopes: a quarter suffices
+        tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
+        if 0.0 < tilt < 4.0:
+            pts[..., 2] -= np.float32(a) * pts[..., 0] + np.float32(b) * pts[..., 1]
+            p = pts.reshape(-1, 3)[idx]
+            peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
+            lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
+        else:
+            tilt = 0.0
+        on = lab >= 0
+        n = len(peaks)
+        count = np.bincount(lab[on], minlength=n).astype(float)
+        z = p[on, 2].astype(float)
+        mean = np.bincount(lab[on], z, minlength=n) / np.maximum(count, 1)
+        var = np.bincount(lab[on], z * z, minlength=n) / np.maximum(count, 1) - mean ** 2
+        # Standard error inflated by 1.25 for the noise correlation along rows.
+        levels = [Level(float(mean[k]), float(1.25 * np.sqrt(max(var[k], 0.0) / count[k])),
+                        int(count[k])) for k in range(n) if count[k] > 0]
+        remap = np.cumsum(count > 0) - 1
+        level_of = np.full(flat.shape, -1, dtype=np.int32)
+        level_of.reshape(-1)[idx[on]] = remap[lab[on]]
+        return levels, level_of, tilt
+
+    def _floor(self, levels: list[Level], level_of: np.ndarray) -> int | None:
+        """The level the camera stands on: of the levels a plausible camera height below
+        the camera, the one met first (lowest in the image) in most image columns."""
+        lo, hi = self.camera_height_range_m
+        ok = np.array([lo <= -lev.height_m <= hi and lev.count >= self.min_level_points
+                       for lev in levels])
+        if not ok.any():
+            return None
+        lab = np.where(np.isin(level_of, np.flatnonzero(ok)), level_of, -1)[::-1]
+        has = lab >= 0
+        first_row = np.argmax(has, axis=0)
+        cols = np.flatnonzero(has.any(axis=0))
+        votes = np.bincount(lab[first_row[cols], cols], minlength=len(levels))
+        return int(np.argmax(votes))
+
+    def _chain(self, levels: list[Level], transitions: np.ndarray, floor: int,
+               direction: str) -> list[int]:
+        """The stairs graph walked from the floor: level indices, each the most-supported
+        transition (column count, at least ``min_edge_points``) from the previous level to
+        one a step-like height above it (``up``) or below it (``down``)."""
+        sign = 1 if direction == "up" else -1
+        n = len(levels)
+        counts = np.zeros((n, n), dtype=np.intp)
+        np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
+        heights = np.array([lev.height_m for lev in levels])
+        chain = [floor]
+        while True:
+            rise = sign * (heights - heights[chain[-1]])
+            ok = (rise >= self.min_rise_m) & (rise <= self.max_rise_m)
+            ok[chain] = False
+            support = np.where(ok, counts[chain[-1]], 0)
+            nxt = int(np.argmax(support))
+            if support[nxt] < self.min_edge_points:
+                return chain
+            chain.append(nxt)
+
+    # ------------------------------------------------------------------ edges and flight
+    def _flight(self, pts, diff, pairs, vertical, levels, chain, direction):
+        """Edges between consecutive levels of ``chain`` (``pairs``: the column
+        transitions), their shared direction and distances; None without at least one
+        well-supported edge."""
+        edge_pts = []
+        for a, b in itertools.pairwise(chain):
+            sel = (pairs[:, 2] == a) & (pairs[:, 3] == b)
+            rows, cols = pairs[sel, 0], pairs[sel, 1]
+            if len(rows) < self.min_edge_points:
+                break
+            xy = pts[rows, cols, :2].astype(float)
+            step = np.abs(diff[rows, cols, :2]).astype(float)
+            edge_pts.append((xy, step))
+        if not edge_pts:
+            return None
+        lines = _edge_lines([xy for xy, _ in edge_pts])
+        if lines is None:
+            return None
+        travel, inliers = lines
+        if travel @ np.mean(edge_pts[0][0], axis=0) < 0:
+            travel = -travel
+        side = np.array([-travel[1], travel[0]])
+        edges = []
+        for k, ((xy, step), keep) in enumerate(zip(edge_pts, inliers)):
+            if keep.sum() < self.min_edge_points:
+                break
+            s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
+            # The last point of the nearer level lies up to one grid row before the edge:
+            # half a row's advance along the travel direction, on average.
+            s_edge = s + 0.25 * np.abs(step @ travel)
+            lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
+            se = 1.25 * float(np.std(s_edge)) / np.sqrt(len(s_edge))
+            distance = float(np.median(s_edge))
+            lo_h, hi_h = sorted((levels[chain[k]].height_m, levels[chain[k + 1]].height_m))
+            if direction == "up":
+                foot = _riser_distance(pts, vertical, travel, side, distance, lateral,
+                                       lo_h, hi_h)
+                if foot is not None:
+                    distance, se = foot
+            rise = levels[chain[k + 1]].height_m - levels[chain[k]].height_m
+            if lateral[1] - lateral[0] < 0.1:
+                break
+            edges.append(Edge(distance, se, rise, lateral, len(s)))
+        if not edges:
+            return None
+        model = {"direction": direction, "travel": travel, "edges": edges,
+                 "levels": [levels[k] for k in chain[:len(edges) + 1]]}
+        return self._extend(pts, model)
+
+    def _nosing_flight(self, pts: np.ndarray, levels: list[Level], floor: int) -> dict | None:
+        """Descending stairs from their nosings: seen from above, each lower tread hides
+        behind the nosing before it, so the treads show as slivers but every nosing is an
+        occluding edge, where the range jumps away walking up an image column. The near
+        sides of those jumps pile up at heights 0, -R, -2R, ... below the floor; each pile
+        is one nosing line."""
+        floor_z = levels[floor].height_m
+        rng = np.hypot(pts[..., 0], pts[..., 1])
+        # Two rows apart (row r + 2 lies below row r in the image: nearer), so that a
+        # flying pixel in the middle of the jump does not split it.
+        near, far = rng[2:], rng[:-2]
+        with np.errstate(invalid="ignore"):
+            jump = ((far - near > np.maximum(0.06, 0.1 * near))
+                    & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
+        rows, cols = np.nonzero(jump)
+        p = pts[rows + 2, cols].astype(float)
+        depth_below = floor_z - p[:, 2]
+        keep = (depth_below > -0.03) & (depth_below < 2.6)
+        p, rows, cols = p[keep], rows[keep], cols[keep]
+        if len(p) < 2 * self.min_edge_points:
+            return None
+        peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, self.min_edge_points, 0.05)
+        if len(peaks) == 0:
+            return None
+        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
+        # The chain of nosing heights from the floor's edge down, each one rise lower.
+        start = int(np.argmin(np.abs(peaks - floor_z)))
+        if abs(peaks[start] - floor_z) > self.level_tolerance_m:
+            return None
+        chain = [start]
+        while True:
+            drop = peaks[chain[-1]] - peaks
+            ok = (drop >= self.min_rise_m) & (drop <= self.max_rise_m)
+            if chain[1:]:
+                first = peaks[chain[0]] - peaks[chain[1]]
+                ok &= np.abs(drop - first) <= 0.35 * first + 0.02
+            support = np.where(ok, np.bincount(lab[lab >= 0], minlength=len(peaks)), 0)
+            nxt = int(np.argmax(support))
+            if support[nxt] < self.min_edge_points:
+                break
+            chain.append(nxt)
+        groups = [p[lab == k, :2] for k in chain]
+        lines = _edge_lines(groups)
+        if lines is None:
+            return None
+        travel, inliers = lines
+        if travel @ groups[0].mean(axis=0) < 0:
+            travel = -travel
+        side = np.array([-travel[1], travel[0]])
+        edges, nosing_levels = [], []
+        for k, (g, keep) in zip(chain, zip(groups, inliers)):
+            if keep.sum() < self.min_edge_points:
+                break
+            s, t = g[keep] @ travel, g[keep] @ side
+            lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
+            if lateral[1] - lateral[0] < 0.1:
+                break
+            z = p[lab == k, 2][keep]
+            nosing_levels.append(Level(float(np.median(z)), 1.25 * float(z.std()) /
+                                       np.sqrt(len(z)), len(z)))
+            edges.append(Edge(float(np.median(s)), 1.25 * float(s.std()) / np.sqrt(len(s)),
+                              0.0, lateral, len(s)))
+        if not edges:
+            return None
+        # Keep the regular part of the flight: runs within 35 % of the first one.
+        dist = [e.distance_m for e in edges]
+        for i in range(2, len(dist)):
+            if abs((dist[i] - dist[i - 1]) - (dist[1] - dist[0])) > 0.35 * (dist[1] - dist[0]):
+                edges, nosing_levels = edges[:i], nosing_levels[:i]
+                break
+        nosing_levels[0] = levels[floor]
+        if len(edges) == 1:
+            # One nosing: the level below it, where the points show one, gives the rise.
+            below = [lev for lev in levels
+                     if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
+            if not below:
+                return None
+            nosing_levels.append(max(below, key=lambda lev: lev.count))
+        return {"direction": "down", "travel": travel, "edges": edges, "levels": nosing_levels}
+
+    def _extend(self, pts: np.ndarray, model: dict) -> dict:
+        """Follow the fitted flight beyond its last level-to-level edge: predict the next
+        edge one run further and accept it where the points confirm it. Ascending, the
+        riser band between the last level and one rise above (steps above eye height
+        show risers only); descending, the visible strip of the last tread, whose far
+        end is the next nosing. Needs two edges (a run) to predict."""
+        edges: list[Edge] = model["edges"]
+        if len(edges) < 2:
+            return model
+        up = model["direction"] == "up"
+        travel = model["travel"]
+        side = np.array([-travel[1], travel[0]])
+        p = pts[np.isfinite(pts[..., 2])].astype(float)
+        s, t, z = p[:, :2] @ travel, p[:, :2] @ side, p[:, 2]
+        lat_lo = min(e.lateral_m[0] for e in edges) - 0.05
+        lat_hi = max(e.lateral_m[1] for e in edges) + 0.05
+        inside = (t >= lat_lo) & (t <= lat_hi)
+        heights = [lev.height_m for lev in model["levels"]]
+        rise = abs(heights[-1] - heights[0]) / (len(heights) - 1)
+        run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
+        level = heights[-1]
+        extended = list(edges)
+        while len(extended) < 40:
+            last = extended[-1].distance_m
+            predicted = last + run
+            if up:
+                band = inside & (np.abs(s - predicted) < 0.35 * run)
+                box = band & (z > level + 0.2 * rise) & (z < level + 0.8 * rise)
+                # A riser ends one rise up; a wall or a door at that distance goes on.
+                above = band & (z > level + 1.2 * rise) & (z < level + 1.8 * rise)
+                if above.sum() > 0.3 * box.sum():
+                    break
+            else:
+                box = (inside & (np.abs(z - level) < max(0.03, 0.25 * rise))
+                       & (s > last + 0.02) & (s < predicted + 0.35 * run))
+            if box.sum() < 8:
+                break
+            found = float(np.median(s[box])) if up else float(np.percentile(s[box], 95))
+            lateral = (float(np.percentile(t[box], 2)), float(np.percentile(t[box], 98)))
+            if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
+                break
+            se = 1.25 * float(np.std(s[box])) / np.sqrt(box.sum())
+            extended.append(Edge(found, se, rise if up else -rise, lateral, int(box.sum())))
+            level += rise if up else -rise
+        return {**model, "edges": extended}
+
+    def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | None:
+        edges: list[Edge] = model["edges"]
+        levels: list[Level] = model["levels"]
+        direction = model["direction"]
+        n = len(edges)
+        heights = np.array([lev.height_m for lev in levels])
+        height_se = np.array([max(lev.height_se_m, 1e-4) for lev in levels])
+        rise, rise_se = _slope(np.arange(len(levels), dtype=float), heights, height_se)
+        rise = abs(rise)
+        observed = np.abs(np.diff(heights))
+        regular = np.all(np.abs(observed - rise) <= 0.35 * rise + 0.02)
+        # Edges found by extending the flight have no level of their own: one fitted rise.
+        rises = np.concatenate([observed, np.full(n - len(observed), rise)])
+        k = np.arange(n, dtype=float)
+        dist = np.array([e.distance_m for e in edges])
+        if n >= 2:
+            run, run_se = _slope(k, dist, np.array([max(e.distance_se_m, 1e-3)
+                                                         for e in edges]))
+            runs = np.diff(dist)
+        else:
+            run, run_se, runs = None, None, np.zeros(0)
+        if not (self.min_rise_m <= rise <= self.max_rise_m) or not regular:
+            return None
+        if n >= 2 and not (self.min_run_m <= run <= self.max_run_m
+                           and np.all(runs > 0.5 * self.min_run_m)):
+            return None
+        widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
+        travel = model["travel"]
+        heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
+        heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
+            else heading  # SPEC range (-90, 90]
+        if n == 1 and (rise < self.single_step_min_rise_m or rise > 0.23
+                       or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0):
+            return None
+        sign = 1.0 if direction == "up" else -1.0
+        steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
+                      run_m=float(runs[i]) if i < len(runs) else None,
+                      edge_distance_m=float(edges[i].distance_m)) for i in range(n)]
+        stairs = StairModel(
+            direction=direction, num_steps=n, riser_height_m=float(rise),
+            riser_height_std_m=float(rise_se),
+            tread_depth_m=None if run is None else float(run),
+            tread_depth_std_m=None if run_se is None else float(run_se),
+            width_m=float(max(widths)),
+            first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
+                                 rise_m=steps[0].rise_m),
+            steps=steps)
+        confidence = _confidence(n, rise, run, edges)
+        return StairReport(label=direction, method=self.name, stairs=stairs,
+                           confidence=confidence, source=frame.source or None,
+                           frame=frame.index, camera_height_m=float(camera_height))
+
+
+# ---------------------------------------------------------------------- small helpers
+def _histogram_peaks(z: np.ndarray, bin_m: float, sigma_bins: float, min_count: float,
+                     min_separation_m: float) -> np.ndarray:
+    """Heights (m) of the peaks of a smoothed histogram of ``z``, highest count first
+    suppressing weaker peaks within ``min_separation_m``; returned sorted by height."""
+    radius = int(np.ceil(3 * sigma_bins))
+    lo = float(np.floor(z.min() / bin_m) * bin_m) - radius * bin_m  # room for the kernel
+    counts = np.bincount(((z - lo) / bin_m).astype(np.intp)).astype(float)
+    counts = np.concatenate([counts, np.zeros(radius + 1)])
+    kernel = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma_bins) ** 2)
+    kernel /= kernel.sum()
+    smooth = np.convolve(counts, kernel, mode="same")
+    padded = np.concatenate([[-1.0], smooth, [-1.0]])
+    is_peak = (smooth >= padded[:-2]) & (smooth > padded[2:]) & (smooth * kernel.sum()
+                                                                   * (2 * radius + 1) > 0)
+    idx = np.flatnonzero(is_peak)
+    # Peak mass: the count within +-2 bins, so that a sharp level of few points counts.
+    mass = np.array([counts[max(0, i - 2):i + 3].sum() for i in idx])
+    idx = idx[mass >= min_count]
+    order = idx[np.argsort(-smooth[idx])]
+    kept: list[int] = []
+    for i in order:
+        if all(abs(i - j) * bin_m >= min_separation_m for j in kept):
+            kept.append(int(i))
+    centres = lo + (np.array(sorted(kept), dtype=float) + 0.5) * bin_m
+    return centres
+
+
+def _assign(z: np.ndarray, peaks: np.ndarray, tol_m: float) -> np.ndarray:
+    """(N,) index of the level (peak height) each height ``z`` lies on, -1 when farther
+    than ``tol_m`` (or 45 % of the gap to a neighbouring level) from every level."""
+    if len(peaks) == 0:
+        return np.full(len(z), -1, dtype=np.int32)
+    tol = np.full(len(peaks), tol_m)
+    if len(peaks) > 1:
+        gaps = np.diff(peaks)
+        tol[:-1] = np.minimum(tol[:-1], 0.45 * gaps)
+        tol[1:] = np.minimum(tol[1:], 0.45 * gaps)
+    nearest = np.searchsorted(0.5 * (peaks[1:] + peaks[:-1]), z)
+    ok = np.abs(z - peaks[nearest]) <= tol[nearest]
+    return np.where(ok, nearest, -1).astype(np.int32)
+
+
+def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, float]:
+    """Least-squares slopes (a, b) of height on (x, y) shared by all levels, each level
+    with its own intercept (within-level centring). ``p`` (N, 3), ``lab`` (N,) levels."""
+    sel = lab >= 0
+    if sel.sum() < 50:
+        return 0.0, 0.0
+    lab = lab[sel]
+    q = p[sel].astype(float)
+    counts = np.maximum(np.bincount(lab, minlength=n_levels), 1).astype(float)
+    means = np.stack([np.bincount(lab, q[:, i], minlength=n_levels) / counts
+                      for i in range(3)], axis=1)
+    c = q - means[lab]
+    a_mat = c[:, :2].T @ c[:, :2]
+    if np.linalg.cond(a_mat) > 1e6:
+        return 0.0, 0.0
+    a, b = np.linalg.solve(a_mat, c[:, :2].T @ c[:, 2])
+    return float(a), float(b)
+
+
+def _column_transitions(level_of: np.ndarray) -> np.ndarray:
+    """(M, 4) int rows (row, col, level_from, level_to): walking up each image column
+    (away from the camera), the last point of one level before the next level begins.
+    The next level must hold for two points in a row (a lone point is noise)."""
+    h, w = level_of.shape
+    lab = level_of[::-1]  # row 0 is now the bottom of the image
+    rows = np.arange(h)[:, None]
+    idx = np.where(lab >= 0, rows, -1)
+    last = np.maximum.accumulate(idx, axis=0)
+    prev = np.full_like(last, -1)
+    prev[1:] = last[:-1]
+    cols = np.broadcast_to(np.arange(w), (h, w))
+    prev_lab = np.where(prev >= 0, lab[np.maximum(prev, 0), cols], -1)
+    confirm = np.full_like(lab, -1)
+    confirm[:-1] = lab[1:]
+    change = (lab >= 0) & (prev_lab >= 0) & (prev_lab != lab) & (confirm == lab)
+    r, c = np.nonzero(change)
+    src_row = h - 1 - prev[r, c]
+    return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c]])
+
+
+def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04
+                ) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """Parallel lines through 2-D point groups with outliers: a Hough search over the
+    normal direction (1 deg steps within +-80 deg of forward) for the direction along which
+    each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
+    refinement on the inliers. Returns (unit normal, inlier mask per group) or None."""
+    angles = np.radians(np.arange(-80.0, 80.5, 1.0))
+    normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    score = np.zeros(len(angles))
+    half = 0.5 * window_m
+    for g in groups:
+        s = g @ normals.T  # (N, A)
+        # Points per half-window bin, per angle; a window is two adjacent bins.
+        bins = np.floor((s - s.min(axis=0)) / half).astype(np.intp)
+        nb = int(bins.max()) + 2
+        hist = np.bincount((bins + nb * np.arange(len(angles))).ravel(),
+                           minlength=nb * len(angles)).reshape(len(angles), nb)
+        score += (hist[:, :-1] + hist[:, 1:]).max(axis=1)
+    best = normals[int(np.argmax(score))]
+    normal = best
+    masks = []
+    for _ in range(2):
+        masks = []
+        cov = np.zeros((2, 2))
+        for g in groups:
+            s = g @ normal
+            centre = _densest(s, window_m)
+            m = np.abs(s - centre) <= window_m
+            masks.append(m)
+            if m.sum() >= 2:
+                c = g[m] - g[m].mean(axis=0)
+                cov += c.T @ c
+        vals, vecs = np.linalg.eigh(cov)
+        if vals[1] <= 4.0 * vals[0]:
+            return None  # not elongated: no line
+        normal = vecs[:, 0] if vecs[:, 0] @ best > 0 else -vecs[:, 0]
+    return normal, masks
+
+
+def _densest(s: np.ndarray, window_m: float) -> float:
+    """Centre of the ``window_m``-wide interval holding the most values of ``s``."""
+    ss = np.sort(s)
+    hi = np.searchsorted(ss, ss + window_m, side="right")
+    i = int(np.argmax(hi - np.arange(len(ss))))
+    return float(np.median(ss[i:hi[i]]))
+
+
+def _riser_distance(pts, vertical, travel, side, distance, lateral, lo_h, hi_h):
+    """(distance, standard error) of the riser plane between heights ``lo_h`` and
+    ``hi_h`` near the edge at ``distance``, from vertical points; None if too few."""
+    margin = 0.2 * (hi_h - lo_h)
+    z = pts[..., 2]
+    with np.errstate(invalid="ignore"):
+        sel = vertical & (z > lo_h + margin) & (z < hi_h - margin)
+    p = pts[sel]
+    if len(p) < 8:
+        return None
+    s = p[:, :2] @ travel
+    t = p[:, :2] @ side
+    near = (np.abs(s - distance) < 0.12) & (t >= lateral[0]) & (t <= lateral[1])
+    if near.sum() < 8:
+        return None
+    s = s[near]
+    return float(np.median(s)), 1.25 * float(np.std(s)) / np.sqrt(len(s))
+
+
+def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray) -> tuple[float, float]:
+    """Weighted least-squares slope of y on x and its standard error (the larger of the
+    propagated per-point errors and the residual scatter)."""
+    wts = 1.0 / y_se ** 2
+    xm = np.sum(wts * x) / wts.sum()
+    ym = np.sum(wts * y) / wts.sum()
+    sxx = np.sum(wts * (x - xm) ** 2)
+    slope = np.sum(wts * (x - xm) * (y - ym)) / sxx
+    se = 1.0 / np.sqrt(sxx)
+    if len(x) > 2:
+        resid = y - (ym + slope * (x - xm))
+        scatter = np.sqrt(np.sum(resid ** 2) / (len(x) - 2) / np.sum((x - xm) ** 2))
+        se = max(se, scatter)
+    return float(slope), float(se)
+
+
+def _confidence(n_edges: int, rise: float, run: float | None, edges: list[Edge]) -> float:
+    """How sure the detection is, from the evidence: edges seen, points on them and how
+    well rise and run fit building norms (2R + T near 0.63 m)."""
+    score = -1.0 + 1.2 * min(n_edges, 4) + 0.4 * np.log1p(min(e.points for e in edges))
+    if run is not None:
+        score -= 8.0 * max(0.0, abs(2 * rise + run - 0.63) - 0.07)
+    elif rise < 0.14:
+        score -= 1.0
+    return float(1.0 / (1.0 + np.exp(-score)))

@@ -1,0 +1,157 @@
+"""The geometric detector against ground truth: rendered flights, hard negatives, bad
+frames and the real recordings in ../shared/realdata."""
+
+from __future__ import annotations
+
+import glob
+
+import numpy as np
+import pytest
+
+from stairsense.geometry import rotation_from_pitch_roll
+from stairsense.io import load_frame, read_depth
+from stairsense.methods import GeometricDetector, get_detector
+from stairsense.sim import generate, scenes
+from stairsense.sim.render import CameraPose, Renderer
+from stairsense.sim.sensor import D435Sensor, IdealSensor
+from stairsense.types import CameraIntrinsics, Frame
+
+CAM = generate.CAMERA_PRESETS["d435-848x480"]
+
+
+def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17, tread_m=0.28,
+                  distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3):
+    """One frame of a straight flight with walls, the camera pitched at its first steps."""
+    rng = np.random.default_rng(seed)
+    params = scenes.StairParams(direction=direction, num_steps=num_steps, riser_m=riser_m,
+                                tread_m=tread_m, width_m=1.3, distance_m=distance_m,
+                                heading_deg=heading_deg, nosing_m=0.02)
+    scene = scenes.build_stairs(rng, params)
+    dz = 2 * riser_m * (1 if direction == "up" else -1)
+    pitch = float(np.degrees(np.arctan2(height_m - dz, distance_m + 2 * tread_m)))
+    pose = CameraPose(position_m=np.array([0.0, 0.0, scene.camera_floor_z_m + height_m]),
+                      pitch_down_deg=pitch)
+    sim = generate._render_frame(scene, Renderer(scene), pose, CAM, sensor, rng,
+                                 0.0 if gravity else None, "test", 0, 0.0)
+    return sim.frame, sim.truth
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_ideal_flight_geometry(direction):
+    frame, truth = render_flight(direction, IdealSensor())
+    report = GeometricDetector().detect(frame)
+    assert report.label == direction
+    s, t = report.stairs, truth.stairs
+    assert s.riser_height_m == pytest.approx(t.riser_height_m, abs=0.005)
+    assert s.tread_depth_m == pytest.approx(t.tread_depth_m, abs=0.01)
+    assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.03)
+    assert s.first_step.heading_deg == pytest.approx(t.first_step.heading_deg, abs=1.5)
+    assert report.camera_height_m == pytest.approx(truth.camera_height_m, abs=0.01)
+    # Descending, the far nosings are slivers: some may be missed, none invented.
+    assert t.num_steps - (2 if direction == "down" else 0) <= s.num_steps <= t.num_steps
+    assert [st.index for st in s.steps] == list(range(1, s.num_steps + 1))
+    assert all(np.sign(st.rise_m) == (1 if direction == "up" else -1) for st in s.steps)
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+@pytest.mark.parametrize("gravity", [True, False])
+def test_d435_flight_geometry(direction, gravity):
+    frame, truth = render_flight(direction, D435Sensor(serial=5), gravity=gravity)
+    report = GeometricDetector().detect(frame)
+    assert report.label == direction
+    assert report.extra["gravity"] == ("imu" if gravity else "estimated")
+    s, t = report.stairs, truth.stairs
+    # The issue's targets: riser within 0.8 cm on average, 1.2 cm descending.
+    tolerance = 0.01 if direction == "up" else 0.012
+    assert s.riser_height_m == pytest.approx(t.riser_height_m, abs=tolerance)
+    assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.04)
+    assert s.first_step.heading_deg == pytest.approx(t.first_step.heading_deg, abs=2.0)
+    assert report.camera_height_m == pytest.approx(truth.camera_height_m, abs=0.03)
+    # The reported one-sigma uncertainty is small and positive.
+    assert 0.0 < s.riser_height_std_m < 0.01
+    assert 0.0 < report.confidence <= 1.0
+
+
+@pytest.mark.parametrize("family", ["floor", "kerb", "ramp", "bench", "table", "bookshelf",
+                                    "striped_wall", "corridor"])
+def test_hard_negatives_are_none(family):
+    detector = GeometricDetector()
+    for index in range(3):
+        sim = generate.render_frame(11, index, "negatives", family=family)
+        assert sim.truth.label == "none"
+        report = detector.detect(sim.frame)
+        assert report.label == "none", (family, index, report.stairs)
+
+
+def _plane_depth(normal_cam, offset_m, intrinsics=CAM) -> np.ndarray:
+    """z-depth of the plane n . p = offset seen by the camera (NaN where not in front)."""
+    u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx
+    v = (np.arange(intrinsics.height) - intrinsics.cy) / intrinsics.fy
+    rays = np.stack(np.broadcast_arrays(u[None, :], v[:, None], 1.0), axis=-1)
+    with np.errstate(divide="ignore"):
+        z = offset_m / (rays @ np.asarray(normal_cam, float))
+    return np.where((z > 0.1) & (z < 10), z, np.nan).astype(np.float32)
+
+
+@pytest.mark.parametrize("case", ["all_invalid", "tiny", "wall", "ceiling", "floor_only"])
+def test_bad_frames_give_none_with_a_reason(case):
+    gravity = rotation_from_pitch_roll(20.0).T @ [0, 0, -1.0]
+    if case == "all_invalid":
+        frame = Frame(depth_m=np.full(CAM.shape, np.nan, np.float32), intrinsics=CAM)
+    elif case == "tiny":
+        small = CameraIntrinsics(16, 12, 10.0, 10.0, 7.5, 5.5)
+        frame = Frame(depth_m=np.ones((12, 16), np.float32), intrinsics=small)
+    elif case == "wall":  # a wall 1.5 m ahead fills the view, no IMU
+        frame = Frame(depth_m=_plane_depth([0, 0, 1], 1.5), intrinsics=CAM)
+    elif case == "ceiling":  # looking up at a ceiling, IMU says so
+        up_tilted = rotation_from_pitch_roll(-60.0).T @ [0, 0, 1.0]
+        frame = Frame(depth_m=_plane_depth(up_tilted, 1.2), intrinsics=CAM,
+                      gravity=-up_tilted)
+    else:
+        floor_normal = -(np.asarray(gravity))  # floor 1.2 m below, camera pitched 20 deg
+        frame = Frame(depth_m=_plane_depth(-floor_normal, 1.2), intrinsics=CAM, gravity=gravity)
+    report = GeometricDetector().detect(frame)
+    assert report.label == "none"
+    assert report.stairs is None
+    assert report.extra["reason"]
+    if case == "floor_only":
+        assert report.camera_height_m == pytest.approx(1.2, abs=0.01)
+
+
+SHIAOMING = "realdata/Shiaoming__stair-perception/samples"
+SHIAOMING_CAMERA = CameraIntrinsics(512, 424, 365.3, 365.3, 254.7, 208.6, 0.001)
+
+
+@pytest.mark.parametrize("sample", ["0000", "0001"])
+def test_real_kinect_stairs_are_up(shared_dir, sample):
+    """Zhao et al.'s mock-up staircase: SOURCE.md measures risers of about 0.07-0.11 m,
+    treads 0.27-0.28 m and, in 0001, the floor 0.58 m below the camera."""
+    path = shared_dir / SHIAOMING / f"{sample}_depth.png"
+    frame = Frame(depth_m=read_depth(path, SHIAOMING_CAMERA), intrinsics=SHIAOMING_CAMERA)
+    report = GeometricDetector().detect(frame)
+    assert report.label == "up"
+    assert 0.07 <= report.stairs.riser_height_m <= 0.11
+    if sample == "0001":
+        assert report.stairs.tread_depth_m == pytest.approx(0.275, abs=0.02)
+        assert report.camera_height_m == pytest.approx(0.58, abs=0.03)
+
+
+def test_real_stone_staircase_is_detected(shared_dir):
+    for path in sorted(glob.glob(str(shared_dir / "realdata/moatazelmasry2__stair_perception"
+                                     / "pcds/*.pcd"))):
+        report = get_detector("geometric").detect(load_frame(path))
+        assert report.label in ("up", "down"), path
+        assert 0.10 <= report.stairs.riser_height_m <= 0.22
+
+
+def test_real_pcl_scenes_are_none(shared_dir):
+    paths = sorted(glob.glob(str(shared_dir / "realdata/PointCloudLibrary__pcl/test/**/*.pcd"),
+                             recursive=True))
+    assert len(paths) == 7
+    detector = GeometricDetector()
+    for path in paths:
+        report = detector.detect(load_frame(path))
+        assert report.label == "none", path
+    people = detector.detect(load_frame(shared_dir / "realdata/PointCloudLibrary__pcl/test"
+                                        / "five_people.pcd"))
+    assert people.camera_height_m == pytest.approx(1.27, abs=0.05)  # PCL's floor plane
