@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Developer entry point: sets up what stairsense needs, then runs one job.
 #
-#   ./dev.sh demo        render a small synthetic stair data set into out/demo and summarise it
+#   ./dev.sh demo        render a small synthetic stair data set into out/demo, detect and score
 #   ./dev.sh test [ARGS] run the whole test suite (ARGS go to pytest)
 #
 # Setup, each step only when needed: Debian packages (python3, python3-venv and the shared
@@ -101,9 +101,11 @@ main() {
       rm -rf out/demo
       "$VENV/bin/stairsense" sim --out out/demo --n 24 --seed 0
       echo
+      "$VENV/bin/stairsense" eval --data out/demo --method geometric
+      echo
       echo "The frames are in $PWD/out/demo/ (<stem>.depth.png, .color.png, .camera.json,"
-      echo ".truth.json, .labels.png per frame; dataset.json lists them). Look at one with:"
-      echo "  $VENV/bin/stairsense info out/demo/mixed_00000.depth.png"
+      echo ".truth.json, .labels.png per frame; dataset.json lists them). Detect stairs in one:"
+      echo "  $VENV/bin/stairsense detect out/demo/mixed_00000.depth.png"
       ;;
     test)
       "$VENV/bin/python" -m pytest "$@"
