@@ -27,7 +27,10 @@ floor is found):
    a single edge counts only as a hazard of at least ``single_step_min_rise_m``, above
    kerb height (the simulator's truth uses the same rule at 0.12 m), and at least
    ``single_step_min_width_m`` wide (a step across a way, not a box on a table), at most
-   0.23 m high and facing the camera within 45 deg.
+   0.23 m high, facing the camera within 45 deg and within ``single_step_max_distance_m``
+   (farther, one edge alone is too often a shadow or a stripe). Flights crossing the
+   view at more than ``max_heading_deg`` are not reported (noise bands of ramps and walls
+   seen obliquely are the usual cause).
 
 Frames the method cannot use (too few valid points, no floor) give ``none`` with a reason
 in ``extra["reason"]``.
@@ -35,7 +38,6 @@ in ``extra["reason"]``.
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 
@@ -88,9 +90,11 @@ class GeometricDetector:
                  flat_slope_deg: float = 14.0, flat_noise_sigmas: float = 1.5,
                  vertical_slope_deg: float = 30.0,
                  level_tolerance_m: float = 0.035, min_level_points: int = 25,
-                 min_edge_points: int = 4, min_rise_m: float = 0.06, max_rise_m: float = 0.26,
+                 min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.26,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
+                 single_step_max_distance_m: float = 3.0, max_heading_deg: float = 60.0,
+                 min_nosing_share: float = 0.6, max_distance_m: float = 6.5,
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -107,6 +111,10 @@ class GeometricDetector:
         self.max_run_m = max_run_m
         self.single_step_min_rise_m = single_step_min_rise_m
         self.single_step_min_width_m = single_step_min_width_m
+        self.single_step_max_distance_m = single_step_max_distance_m
+        self.max_heading_deg = max_heading_deg
+        self.min_nosing_share = min_nosing_share
+        self.max_distance_m = max_distance_m
         self.camera_height_range_m = tuple(camera_height_range_m)
 
     # ------------------------------------------------------------------ the pipeline
@@ -147,7 +155,8 @@ class GeometricDetector:
             if up is None:
                 return none("no surface that could be the floor (gravity not found)")
         rotation = floor_from_camera_rotation(-up)
-        pts = smooth_along_rows(cam @ rotation.T.astype(np.float32), self.smooth_px)
+        raw = cam @ rotation.T.astype(np.float32)
+        pts = smooth_along_rows(raw, self.smooth_px)
         diff = row_differences(pts, 1)
         d_xy = np.hypot(diff[..., 0], diff[..., 1])
         d_z = np.abs(diff[..., 2])
@@ -163,7 +172,7 @@ class GeometricDetector:
             vertical = finite & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
         lap("surfaces")
 
-        levels, level_of, tilt = self._levels(pts, flat)
+        levels, level_of, tilt = self._levels(pts, flat, raw)
         if not levels:
             return none("no horizontal surfaces")
         floor = self._floor(levels, level_of)
@@ -179,27 +188,29 @@ class GeometricDetector:
             if len(chain) >= 2:
                 models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
                                            direction))
-        models.append(self._nosing_flight(pts, levels, floor))
+        models.append(self._nosing_flight(pts, raw, levels, floor))
         models = [m for m in models if m is not None]
         lap("edges")
         if not models:
             return none("no step edges", camera_height)
         # Of the hypotheses that make a plausible flight, the one with most steps.
-        reports = [r for r in (self._report(m, camera_height, frame) for m in models) if r]
+        outcomes = [self._report(m, camera_height, frame) for m in models]
+        reports = [r for r in outcomes if isinstance(r, StairReport)]
         lap("model")
         if not reports:
-            return none("edges do not form a plausible flight", camera_height)
+            return none("no plausible flight: " + "; ".join(outcomes), camera_height)
         report = max(reports, key=lambda r: (r.stairs.num_steps, r.confidence))
         timing["total"] = (time.perf_counter() - t_start) * 1e3
         report.timing_ms = timing
-        report.extra = {"gravity": gravity_source, "tilt_correction_deg": tilt}
+        report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
+                        "hypothesis": report.extra["hypothesis"]}
         return report
 
     # ------------------------------------------------------------------ levels and floor
-    def _levels(self, pts: np.ndarray, flat: np.ndarray):
+    def _levels(self, pts: np.ndarray, flat: np.ndarray, raw: np.ndarray):
         """Levels from the height histogram of flat points, with a pooled tilt fit (applied
-        to ``pts`` in place); returns (levels sorted by height, (h, w) level index or -1,
-        tilt in degrees)."""
+        to ``pts`` and to the unsmoothed ``raw`` in place); returns (levels sorted by height,
+        (h, w) level index or -1, tilt in degrees)."""
         idx = np.flatnonzero(flat)
         p = pts.reshape(-1, 3)[idx]
         keep = np.abs(p[:, 2]) < 2.6
@@ -214,7 +225,8 @@ class GeometricDetector:
         a, b = _pooled_tilt(p[::4], lab[::4], len(peaks))  # two slopes: a quarter suffices
         tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
         if 0.0 < tilt < 4.0:
-            pts[..., 2] -= np.float32(a) * pts[..., 0] + np.float32(b) * pts[..., 1]
+            for grid in (pts, raw):
+                grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
             p = pts.reshape(-1, 3)[idx]
             peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
             lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
@@ -250,51 +262,45 @@ class GeometricDetector:
         return int(np.argmax(votes))
 
     def _chain(self, levels: list[Level], transitions: np.ndarray, floor: int,
-               direction: str) -> list[int]:
-        """The stairs graph walked from the floor: level indices, each the most-supported
-        transition (column count, at least ``min_edge_points``) from the previous level to
-        one a step-like height above it (``up``) or below it (``down``)."""
-        sign = 1 if direction == "up" else -1
-        n = len(levels)
-        counts = np.zeros((n, n), dtype=np.intp)
+               direction: str) -> list[tuple[int, int]]:
+        """The stairs graph from the floor: ``(level index, step number k)`` pairs (the
+        floor is k = 0) of the regular rise that explains most levels, each step scored by
+        the column transitions into it from the step before (:func:`_regular_chain`)."""
+        counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
         np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
         heights = np.array([lev.height_m for lev in levels])
-        chain = [floor]
-        while True:
-            rise = sign * (heights - heights[chain[-1]])
-            ok = (rise >= self.min_rise_m) & (rise <= self.max_rise_m)
-            ok[chain] = False
-            support = np.where(ok, counts[chain[-1]], 0)
-            nxt = int(np.argmax(support))
-            if support[nxt] < self.min_edge_points:
-                return chain
-            chain.append(nxt)
+        return _regular_chain(heights, np.array([lev.count for lev in levels]), floor,
+                              1 if direction == "up" else -1, self.min_rise_m,
+                              self.max_rise_m, lambda i, j: counts[i, j],
+                              self.min_edge_points)
 
-    # ------------------------------------------------------------------ edges and flight
     def _flight(self, pts, diff, pairs, vertical, levels, chain, direction):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
-        transitions), their shared direction and distances; None without at least one
-        well-supported edge."""
-        edge_pts = []
-        for a, b in itertools.pairwise(chain):
-            sel = (pairs[:, 2] == a) & (pairs[:, 3] == b)
+        transitions), their shared direction and distances; an edge hidden by a missing
+        level is filled in one run on; None without a well-supported edge."""
+        groups = []
+        for i, (a, ka) in enumerate(chain[:-1]):
+            # The end of level a, whichever later level of the flight comes next in the
+            # column (thin treads may be skipped), marks edge ka + 1.
+            later = [b for b, _ in chain[i + 1:]]
+            sel = (pairs[:, 2] == a) & np.isin(pairs[:, 3], later)
             rows, cols = pairs[sel, 0], pairs[sel, 1]
             if len(rows) < self.min_edge_points:
                 break
-            xy = pts[rows, cols, :2].astype(float)
-            step = np.abs(diff[rows, cols, :2]).astype(float)
-            edge_pts.append((xy, step))
-        if not edge_pts:
+            groups.append((ka + 1, pts[rows, cols, :2].astype(float),
+                           np.abs(diff[rows, cols, :2]).astype(float)))
+        if not groups:
             return None
-        lines = _edge_lines([xy for xy, _ in edge_pts])
+        lines = _edge_lines([xy for _, xy, _ in groups])
         if lines is None:
             return None
         travel, inliers = lines
-        if travel @ np.mean(edge_pts[0][0], axis=0) < 0:
+        if travel @ np.mean(groups[0][1], axis=0) < 0:
             travel = -travel
         side = np.array([-travel[1], travel[0]])
-        edges = []
-        for k, ((xy, step), keep) in enumerate(zip(edge_pts, inliers)):
+        height_of = {k: levels[j].height_m for j, k in chain}
+        found: dict[int, Edge] = {}
+        for (number, xy, step), keep in zip(groups, inliers):
             if keep.sum() < self.min_edge_points:
                 break
             s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
@@ -302,30 +308,37 @@ class GeometricDetector:
             # half a row's advance along the travel direction, on average.
             s_edge = s + 0.25 * np.abs(step @ travel)
             lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
-            se = 1.25 * float(np.std(s_edge)) / np.sqrt(len(s_edge))
-            distance = float(np.median(s_edge))
-            lo_h, hi_h = sorted((levels[chain[k]].height_m, levels[chain[k + 1]].height_m))
-            if direction == "up":
-                foot = _riser_distance(pts, vertical, travel, side, distance, lateral,
-                                       lo_h, hi_h)
-                if foot is not None:
-                    distance, se = foot
-            rise = levels[chain[k + 1]].height_m - levels[chain[k]].height_m
             if lateral[1] - lateral[0] < 0.1:
                 break
-            edges.append(Edge(distance, se, rise, lateral, len(s)))
-        if not edges:
+            distance = float(np.median(s_edge))
+            se = 1.25 * float(np.std(s_edge)) / np.sqrt(len(s_edge))
+            if direction == "up" and number in height_of:
+                foot = _riser_distance(pts, vertical, travel, side, distance, lateral,
+                                       height_of[number - 1], height_of[number])
+                if foot is not None:
+                    distance, se = foot
+            found[number] = Edge(distance, se, 0.0, lateral, len(s))
+        if not found:
             return None
-        model = {"direction": direction, "travel": travel, "edges": edges,
-                 "levels": [levels[k] for k in chain[:len(edges) + 1]]}
+        numbers = sorted(found)
+        if numbers[0] != 1:
+            return None
+        edges = _fill_edges(found)
+        kept = [(j, k) for j, k in chain if k <= len(edges)]
+        model = {"hypothesis": "levels", "direction": direction, "travel": travel,
+                 "edges": edges, "levels": [levels[j] for j, _ in kept],
+                 "level_k": [k for _, k in kept]}
         return self._extend(pts, model)
 
-    def _nosing_flight(self, pts: np.ndarray, levels: list[Level], floor: int) -> dict | None:
+    def _nosing_flight(self, pts: np.ndarray, raw: np.ndarray, levels: list[Level],
+                       floor: int) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
         occluding edge, where the range jumps away walking up an image column. The near
         sides of those jumps pile up at heights 0, -R, -2R, ... below the floor; each pile
-        is one nosing line."""
+        is one nosing line. Jumps are found in the row-averaged ``pts`` (less noise), but
+        the nosing points are taken from the unsmoothed ``raw`` grid: averaging along a row
+        that crosses an oblique nosing pulls its points down and away."""
         floor_z = levels[floor].height_m
         rng = np.hypot(pts[..., 0], pts[..., 1])
         # Two rows apart (row r + 2 lies below row r in the image: nearer), so that a
@@ -335,32 +348,17 @@ class GeometricDetector:
             jump = ((far - near > np.maximum(0.06, 0.1 * near))
                     & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
         rows, cols = np.nonzero(jump)
-        p = pts[rows + 2, cols].astype(float)
+        p = raw[rows + 2, cols].astype(float)
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
-        p, rows, cols = p[keep], rows[keep], cols[keep]
+        p, depth_below = p[keep], depth_below[keep]
         if len(p) < 2 * self.min_edge_points:
             return None
-        peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, self.min_edge_points, 0.05)
-        if len(peaks) == 0:
+        lab = _nosing_comb(depth_below, self.min_rise_m, self.max_rise_m,
+                           self.min_edge_points)
+        chain = list(range(int(lab.max()) + 1))
+        if len(chain) < 1 or (lab == 0).sum() < self.min_edge_points:
             return None
-        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
-        # The chain of nosing heights from the floor's edge down, each one rise lower.
-        start = int(np.argmin(np.abs(peaks - floor_z)))
-        if abs(peaks[start] - floor_z) > self.level_tolerance_m:
-            return None
-        chain = [start]
-        while True:
-            drop = peaks[chain[-1]] - peaks
-            ok = (drop >= self.min_rise_m) & (drop <= self.max_rise_m)
-            if chain[1:]:
-                first = peaks[chain[0]] - peaks[chain[1]]
-                ok &= np.abs(drop - first) <= 0.35 * first + 0.02
-            support = np.where(ok, np.bincount(lab[lab >= 0], minlength=len(peaks)), 0)
-            nxt = int(np.argmax(support))
-            if support[nxt] < self.min_edge_points:
-                break
-            chain.append(nxt)
         groups = [p[lab == k, :2] for k in chain]
         lines = _edge_lines(groups)
         if lines is None:
@@ -398,7 +396,8 @@ class GeometricDetector:
             if not below:
                 return None
             nosing_levels.append(max(below, key=lambda lev: lev.count))
-        return {"direction": "down", "travel": travel, "edges": edges, "levels": nosing_levels}
+        return {"hypothesis": "nosings", "direction": "down", "travel": travel, "edges": edges,
+                "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
     def _extend(self, pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
@@ -418,9 +417,12 @@ class GeometricDetector:
         lat_hi = max(e.lateral_m[1] for e in edges) + 0.05
         inside = (t >= lat_lo) & (t <= lat_hi)
         heights = [lev.height_m for lev in model["levels"]]
-        rise = abs(heights[-1] - heights[0]) / (len(heights) - 1)
+        ks = model["level_k"]
+        if ks[-1] == 0:
+            return model
+        rise = abs(heights[-1] - heights[0]) / ks[-1]
         run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
-        level = heights[-1]
+        level = heights[0] + (rise if up else -rise) * len(edges)
         extended = list(edges)
         while len(extended) < 40:
             last = extended[-1].distance_m
@@ -446,19 +448,43 @@ class GeometricDetector:
             level += rise if up else -rise
         return {**model, "edges": extended}
 
-    def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | None:
+    def _regular_part(self, model: dict) -> dict:
+        """The flight up to its first implausible run (an edge beyond the flight, such as
+        the far end of the floor at the bottom, is not a step)."""
+        dist = [e.distance_m for e in model["edges"]]
+        n = len(dist)
+        for i in range(1, len(dist)):
+            if not 0.5 * self.min_run_m <= dist[i] - dist[i - 1] <= self.max_run_m:
+                n = i
+                break
+        if n == len(dist):
+            return model
+        keep = [i for i, k in enumerate(model["level_k"]) if k <= n]
+        return {**model, "edges": model["edges"][:n],
+                "levels": [model["levels"][i] for i in keep],
+                "level_k": [model["level_k"][i] for i in keep]}
+
+    def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | str:
+        """The SPEC report of a flight hypothesis, or why it is not a plausible flight."""
+        model = self._regular_part(model)
         edges: list[Edge] = model["edges"]
         levels: list[Level] = model["levels"]
         direction = model["direction"]
         n = len(edges)
+        ks = np.array(model["level_k"], dtype=float)
         heights = np.array([lev.height_m for lev in levels])
         height_se = np.array([max(lev.height_se_m, 1e-4) for lev in levels])
-        rise, rise_se = _slope(np.arange(len(levels), dtype=float), heights, height_se)
+        if len(levels) < 2:
+            return "one level only"
+        rise, rise_se = _slope(ks, heights, height_se)
         rise = abs(rise)
-        observed = np.abs(np.diff(heights))
-        regular = np.all(np.abs(observed - rise) <= 0.35 * rise + 0.02)
-        # Edges found by extending the flight have no level of their own: one fitted rise.
-        rises = np.concatenate([observed, np.full(n - len(observed), rise)])
+        regular = np.all(np.abs(np.abs(heights - heights[0]) - ks * rise)
+                         <= 0.35 * rise + 0.02)
+        # Each edge's rise where both its levels were seen, else the fitted rise.
+        height_at = dict(zip(model["level_k"], heights))
+        rises = np.array([abs(height_at[i] - height_at[i - 1])
+                          if i in height_at and i - 1 in height_at else rise
+                          for i in range(1, n + 1)])
         k = np.arange(n, dtype=float)
         dist = np.array([e.distance_m for e in edges])
         if n >= 2:
@@ -467,19 +493,26 @@ class GeometricDetector:
             runs = np.diff(dist)
         else:
             run, run_se, runs = None, None, np.zeros(0)
-        if not (self.min_rise_m <= rise <= self.max_rise_m) or not regular:
-            return None
+        if not self.min_rise_m <= rise <= self.max_rise_m:
+            return f"rise {rise:.3f} m outside {self.min_rise_m}-{self.max_rise_m} m"
+        if not regular:
+            return "irregular rises"
         if n >= 2 and not (self.min_run_m <= run <= self.max_run_m
                            and np.all(runs > 0.5 * self.min_run_m)):
-            return None
+            return f"run {run:.3f} m implausible or irregular"
         widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
         travel = model["travel"]
         heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
         heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
             else heading  # SPEC range (-90, 90]
+        if edges[0].distance_m > self.max_distance_m:
+            return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
+        if abs(heading) > self.max_heading_deg:
+            return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
         if n == 1 and (rise < self.single_step_min_rise_m or rise > 0.23
-                       or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0):
-            return None
+                       or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0
+                       or edges[0].distance_m > self.single_step_max_distance_m):
+            return "a single edge that is no step hazard"
         sign = 1.0 if direction == "up" else -1.0
         steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
                       run_m=float(runs[i]) if i < len(runs) else None,
@@ -496,7 +529,8 @@ class GeometricDetector:
         confidence = _confidence(n, rise, run, edges)
         return StairReport(label=direction, method=self.name, stairs=stairs,
                            confidence=confidence, source=frame.source or None,
-                           frame=frame.index, camera_height_m=float(camera_height))
+                           frame=frame.index, camera_height_m=float(camera_height),
+                           extra={"hypothesis": model["hypothesis"]})
 
 
 # ---------------------------------------------------------------------- small helpers
@@ -627,6 +661,114 @@ def _densest(s: np.ndarray, window_m: float) -> float:
     hi = np.searchsorted(ss, ss + window_m, side="right")
     i = int(np.argmax(hi - np.arange(len(ss))))
     return float(np.median(ss[i:hi[i]]))
+
+
+def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
+                 min_count: int) -> np.ndarray:
+    """Step number (0: the floor's own edge, k: k rises down; -1: none) of each jump point
+    at ``depth_below`` (m below the floor), for the rise whose comb fits them best.
+
+    A comb of teeth at k R (k = 0, 1, ...; half-width max(2 cm, 15 % of R)) is scored by
+    the points on its teeth minus those half-way between, tooth by tooth while teeth hold
+    ``min_count`` points (one empty tooth allowed). The half-way penalty sinks 2 R; of
+    scores within 25 % of the best the largest R wins, which sinks R / 2 (it scores as
+    much as R, plus whatever noise falls on its extra teeth).
+    """
+    out = np.full(len(depth_below), -1, dtype=np.int32)
+    combs = []  # (score, rise, tooth half-width, last tooth)
+    for rise in np.arange(min_rise, max_rise + 1e-9, 0.005):
+        tol = max(0.02, 0.15 * rise)
+        k = np.rint(depth_below / rise).astype(np.intp)
+        resid = np.abs(depth_below - k * rise)
+        k_mid = np.floor(depth_below / rise).astype(np.intp) + 1
+        mid = np.abs(depth_below - (k_mid - 0.5) * rise) <= tol
+        teeth = np.bincount(k[(resid <= tol) & (k >= 0)], minlength=80)
+        halves = np.bincount(k_mid[mid & (k_mid >= 1)], minlength=80)
+        if teeth[0] < min_count:
+            continue
+        score, gaps, last = 0.0, 0, 0  # the floor's tooth is in every comb
+        for i in range(1, len(teeth)):
+            if teeth[i] >= min_count:
+                score += teeth[i] - halves[i]
+                last = i
+            elif gaps == 0 and i + 1 < len(teeth) and teeth[i + 1] >= min_count:
+                gaps = 1
+            else:
+                break
+        combs.append((score, float(rise), tol, last))
+    if not combs or max(c[0] for c in combs) <= 0:
+        out[np.abs(depth_below) <= 0.02] = 0
+        return out
+    top = max(c[0] for c in combs)
+    best = max((c for c in combs if c[0] >= 0.75 * top), key=lambda c: c[1])[1:]
+    rise, tol, last = best
+    k = np.rint(depth_below / rise).astype(np.intp)
+    ok = (np.abs(depth_below - k * rise) <= tol) & (k >= 0) & (k <= last)
+    out[ok] = k[ok]
+    # Only the chain up to the first empty tooth.
+    counts = np.bincount(out[out >= 0], minlength=last + 1)
+    empty = np.flatnonzero(counts < min_count)
+    if len(empty):
+        out[out >= empty[0]] = -1
+    return out
+
+
+def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: int,
+                   min_rise: float, max_rise: float, support, min_support: int
+                   ) -> list[tuple[int, int]]:
+    """Levels at ``heights[start] + sign * k * R``: for every candidate rise R (a gap
+    between two levels within [min_rise, max_rise]), the levels that lie within
+    max(2.5 cm, 15 % of R) of a multiple of R (the most populated one per k), walked from
+    k = 1 allowing single missing steps. The chain with most steps less 0.75 per gap wins
+    (so that R / 2, which fills every other step, never does), then the one with most
+    ``support(i, j)`` summed over its steps. Returns ``(level index, k)`` pairs, start
+    first; just the start when no chain has ``min_support``."""
+    above = sign * (heights - heights[start])
+    candidates = {float(d) for d in above if min_rise <= d <= max_rise}
+    for i in np.flatnonzero(above > 0):
+        for j in np.flatnonzero(above > above[i]):
+            if min_rise <= above[j] - above[i] <= max_rise:
+                candidates.add(float(above[j] - above[i]))
+    best, best_score = [(start, 0)], (0.0, 0)
+    for rise in sorted(candidates):
+        k = np.rint(above / rise).astype(int)
+        ok = (k >= 1) & (np.abs(above - k * rise) <= max(0.025, 0.15 * rise))
+        by_k: dict[int, int] = {}
+        for j in np.flatnonzero(ok):
+            if k[j] not in by_k or counts[j] > counts[by_k[k[j]]]:
+                by_k[int(k[j])] = int(j)
+        chain, gaps, total = [(start, 0)], 0, 0
+        step = 1
+        while step in by_k or step + 1 in by_k:
+            if step not in by_k:
+                gaps += 1
+                step += 1
+            total += support(chain[-1][0], by_k[step])
+            chain.append((by_k[step], step))
+            step += 1
+        score = (len(chain) - 1 - 0.75 * gaps, total)
+        if total >= min_support and score > best_score:
+            best, best_score = chain, score
+    return best
+
+
+def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
+    """Edges 1..max(found) in order; one missing between two found ones (its level was
+    not seen) is placed by the least-squares line through the found distances."""
+    numbers = np.array(sorted(found), dtype=float)
+    out = []
+    for i in range(1, int(numbers[-1]) + 1):
+        if i in found:
+            out.append(found[i])
+            continue
+        if len(numbers) < 2:
+            break
+        dist = np.array([found[int(j)].distance_m for j in numbers])
+        slope, intercept = np.polyfit(numbers, dist, 1)
+        near = found[max(j for j in found if j < i)]
+        out.append(Edge(float(intercept + slope * i), 2.0 * near.distance_se_m + 0.01, 0.0,
+                        near.lateral_m, 0))
+    return out
 
 
 def _riser_distance(pts, vertical, travel, side, distance, lateral, lo_h, hi_h):
