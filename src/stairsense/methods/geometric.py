@@ -94,7 +94,7 @@ class GeometricDetector:
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_distance_m: float = 3.0, max_heading_deg: float = 60.0,
-                 min_nosing_share: float = 0.6, max_distance_m: float = 6.5,
+                 max_distance_m: float = 6.5,
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -113,7 +113,6 @@ class GeometricDetector:
         self.single_step_min_width_m = single_step_min_width_m
         self.single_step_max_distance_m = single_step_max_distance_m
         self.max_heading_deg = max_heading_deg
-        self.min_nosing_share = min_nosing_share
         self.max_distance_m = max_distance_m
         self.camera_height_range_m = tuple(camera_height_range_m)
 
@@ -411,11 +410,14 @@ class GeometricDetector:
         up = model["direction"] == "up"
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
-        p = pts[np.isfinite(pts[..., 2])].astype(float)
-        s, t, z = p[:, :2] @ travel, p[:, :2] @ side, p[:, 2]
+        p = pts[np.isfinite(pts[..., 2])]
+        t = p[:, :2] @ side.astype(np.float32)
         lat_lo = min(e.lateral_m[0] for e in edges) - 0.05
         lat_hi = max(e.lateral_m[1] for e in edges) + 0.05
-        inside = (t >= lat_lo) & (t <= lat_hi)
+        p, t = p[(t >= lat_lo) & (t <= lat_hi)], t[(t >= lat_lo) & (t <= lat_hi)]
+        s = p[:, :2] @ travel.astype(np.float32)
+        order = np.argsort(s)
+        s, t, z = s[order], t[order], p[order, 2]
         heights = [lev.height_m for lev in model["levels"]]
         ks = model["level_k"]
         if ks[-1] == 0:
@@ -427,24 +429,27 @@ class GeometricDetector:
         while len(extended) < 40:
             last = extended[-1].distance_m
             predicted = last + run
+            # Points sorted by s: the band of s to look in is one slice.
+            lo = predicted - 0.35 * run if up else last + 0.02
+            i, j = np.searchsorted(s, [lo, predicted + 0.35 * run])
+            sb, tb, zb = s[i:j], t[i:j], z[i:j]
             if up:
-                band = inside & (np.abs(s - predicted) < 0.35 * run)
-                box = band & (z > level + 0.2 * rise) & (z < level + 0.8 * rise)
+                box = (zb > level + 0.2 * rise) & (zb < level + 0.8 * rise)
                 # A riser ends one rise up; a wall or a door at that distance goes on.
-                above = band & (z > level + 1.2 * rise) & (z < level + 1.8 * rise)
+                above = (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
                 if above.sum() > 0.3 * box.sum():
                     break
             else:
-                box = (inside & (np.abs(z - level) < max(0.03, 0.25 * rise))
-                       & (s > last + 0.02) & (s < predicted + 0.35 * run))
-            if box.sum() < 8:
+                box = np.abs(zb - level) < max(0.03, 0.25 * rise)
+            count = int(box.sum())
+            if count < 8:
                 break
-            found = float(np.median(s[box])) if up else float(np.percentile(s[box], 95))
-            lateral = (float(np.percentile(t[box], 2)), float(np.percentile(t[box], 98)))
+            found = float(np.median(sb[box])) if up else float(np.percentile(sb[box], 95))
+            lateral = (float(np.percentile(tb[box], 2)), float(np.percentile(tb[box], 98)))
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
                 break
-            se = 1.25 * float(np.std(s[box])) / np.sqrt(box.sum())
-            extended.append(Edge(found, se, rise if up else -rise, lateral, int(box.sum())))
+            se = 1.25 * float(np.std(sb[box])) / np.sqrt(count)
+            extended.append(Edge(found, se, rise if up else -rise, lateral, count))
             level += rise if up else -rise
         return {**model, "edges": extended}
 
