@@ -94,7 +94,7 @@ class GeometricDetector:
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_distance_m: float = 3.0, max_heading_deg: float = 60.0,
-                 max_distance_m: float = 6.5,
+                 max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -114,6 +114,7 @@ class GeometricDetector:
         self.single_step_max_distance_m = single_step_max_distance_m
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
+        self.search_run_min_rise_m = search_run_min_rise_m
         self.camera_height_range_m = tuple(camera_height_range_m)
 
     # ------------------------------------------------------------------ the pipeline
@@ -187,7 +188,10 @@ class GeometricDetector:
             if len(chain) >= 2:
                 models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
                                            direction))
+        # Nosing points from the raw grid are exact but sparse, from the row-averaged one
+        # found more often but pulled down on oblique nosings: raw first where both work.
         models.append(self._nosing_flight(pts, raw, levels, floor))
+        models.append(self._nosing_flight(pts, pts, levels, floor))
         models = [m for m in models if m is not None]
         lap("edges")
         if not models:
@@ -198,7 +202,13 @@ class GeometricDetector:
         lap("model")
         if not reports:
             return none("no plausible flight: " + "; ".join(outcomes), camera_height)
-        report = max(reports, key=lambda r: (r.stairs.num_steps, r.confidence))
+        # Descending flights are judged by their nosings where those work (levels of
+        # descending treads are slivers, easily doubled by a false level between them),
+        # the exact nosing points before the averaged ones; otherwise most steps wins.
+        preference = {"nosings": 2, "nosings-averaged": 1, "levels": 0}
+        report = max(reports, key=lambda r: (preference[r.extra["hypothesis"]]
+                                             if r.label == "down" else 0,
+                                             r.stairs.num_steps, -reports.index(r)))
         timing["total"] = (time.perf_counter() - t_start) * 1e3
         report.timing_ms = timing
         report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
@@ -207,11 +217,14 @@ class GeometricDetector:
 
     # ------------------------------------------------------------------ levels and floor
     def _levels(self, pts: np.ndarray, flat: np.ndarray, raw: np.ndarray):
-        """Levels from the height histogram of flat points, with a pooled tilt fit (applied
+        """Levels from the height histogram of flat points (flat judged on the row-averaged
+        ``pts``, heights from ``raw``), with a pooled tilt fit (applied
         to ``pts`` and to the unsmoothed ``raw`` in place); returns (levels sorted by height,
         (h, w) level index or -1, tilt in degrees)."""
-        idx = np.flatnonzero(flat)
-        p = pts.reshape(-1, 3)[idx]
+        # Heights from the unsmoothed points: averaging along a row that crosses an oblique
+        # edge would make false levels half-way between two treads.
+        idx = np.flatnonzero(flat & np.isfinite(raw[..., 2]))
+        p = raw.reshape(-1, 3)[idx]
         keep = np.abs(p[:, 2]) < 2.6
         idx, p = idx[keep], p[keep]
         if len(idx) < self.min_level_points:
@@ -226,7 +239,7 @@ class GeometricDetector:
         if 0.0 < tilt < 4.0:
             for grid in (pts, raw):
                 grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
-            p = pts.reshape(-1, 3)[idx]
+            p = raw.reshape(-1, 3)[idx]
             peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
             lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
         else:
@@ -395,7 +408,8 @@ class GeometricDetector:
             if not below:
                 return None
             nosing_levels.append(max(below, key=lambda lev: lev.count))
-        return {"hypothesis": "nosings", "direction": "down", "travel": travel, "edges": edges,
+        return {"hypothesis": "nosings" if raw is not pts else "nosings-averaged",
+                "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
     def _extend(self, pts: np.ndarray, model: dict) -> dict:
@@ -403,11 +417,12 @@ class GeometricDetector:
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
         show risers only); descending, the visible strip of the last tread, whose far
-        end is the next nosing. Needs two edges (a run) to predict."""
+        end is the next nosing. The run comes from the edges found, or for a single
+        ascending edge from the riser band that best fits one."""
         edges: list[Edge] = model["edges"]
-        if len(edges) < 2:
-            return model
         up = model["direction"] == "up"
+        if len(edges) < 2 and not up:
+            return model
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
         p = pts[np.isfinite(pts[..., 2])]
@@ -423,8 +438,22 @@ class GeometricDetector:
         if ks[-1] == 0:
             return model
         rise = abs(heights[-1] - heights[0]) / ks[-1]
-        run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
         level = heights[0] + (rise if up else -rise) * len(edges)
+        if len(edges) >= 2:
+            run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
+        else:
+            # One edge: the run whose riser band (one rise up, one run on) holds most
+            # points, within building norms; far flights often show a single level.
+            last = edges[0].distance_m
+            if rise < self.search_run_min_rise_m:
+                return model  # a kerb-high edge is not followed on guesswork
+            runs = np.arange(self.min_run_m + 0.05, self.max_run_m - 0.1 + 1e-9, 0.01)
+            riser = (z > level + 0.2 * rise) & (z < level + 0.8 * rise)
+            sr = s[riser]
+            counts = [np.count_nonzero(np.abs(sr - (last + r)) < 0.15 * r) for r in runs]
+            if max(counts) < 8:
+                return model
+            run = float(runs[int(np.argmax(counts))])
         extended = list(edges)
         while len(extended) < 40:
             last = extended[-1].distance_m
@@ -676,8 +705,9 @@ def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
     A comb of teeth at k R (k = 0, 1, ...; half-width max(2 cm, 15 % of R)) is scored by
     the points on its teeth minus those half-way between, tooth by tooth while teeth hold
     ``min_count`` points (one empty tooth allowed). The half-way penalty sinks 2 R; of
-    scores within 25 % of the best the largest R wins, which sinks R / 2 (it scores as
-    much as R, plus whatever noise falls on its extra teeth).
+    scores within 25 % of the best the largest R wins, and twice the winner replaces it
+    while it keeps 60 % of its score: both sink R / 2 (it scores as much as R, plus
+    whatever noise falls on its extra teeth).
     """
     out = np.full(len(depth_below), -1, dtype=np.int32)
     combs = []  # (score, rise, tooth half-width, last tooth)
@@ -705,7 +735,15 @@ def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
         out[np.abs(depth_below) <= 0.02] = 0
         return out
     top = max(c[0] for c in combs)
-    best = max((c for c in combs if c[0] >= 0.75 * top), key=lambda c: c[1])[1:]
+    best = max((c for c in combs if c[0] >= 0.75 * top), key=lambda c: c[1])
+    # R / 2 can still win on noise that falls on its extra teeth: if twice the rise
+    # keeps most of the score (its half-way points, the extra teeth, are empty), take it.
+    while True:
+        double = min(combs, key=lambda c: abs(c[1] - 2 * best[1]))
+        if abs(double[1] - 2 * best[1]) > 0.006 or double[0] < 0.6 * best[0]:
+            break
+        best = double
+    best = best[1:]
     rise, tol, last = best
     k = np.rint(depth_below / rise).astype(np.intp)
     ok = (np.abs(depth_below - k * rise) <= tol) & (k >= 0) & (k <= last)
