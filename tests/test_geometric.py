@@ -8,7 +8,7 @@ import glob
 import numpy as np
 import pytest
 
-from stairsense.geometry import rotation_from_pitch_roll
+from stairsense.geometry import depth_to_points, rotation_from_pitch_roll
 from stairsense.io import load_frame, read_depth
 from stairsense.methods import GeometricDetector, get_detector
 from stairsense.sim import generate, scenes
@@ -155,3 +155,26 @@ def test_real_pcl_scenes_are_none(shared_dir):
     people = detector.detect(load_frame(shared_dir / "realdata/PointCloudLibrary__pcl/test"
                                         / "five_people.pcd"))
     assert people.camera_height_m == pytest.approx(1.27, abs=0.05)  # PCL's floor plane
+
+
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_unorganized_cloud_gives_the_same_flight(direction):
+    """The same frame as a shuffled, unorganized camera-frame cloud (PCD / PLY style)."""
+    frame, truth = render_flight(direction, D435Sensor(serial=5))
+    points = depth_to_points(frame.depth_m, frame.intrinsics).reshape(-1, 3)
+    points = points[np.isfinite(points[:, 2])]
+    points = points[np.random.default_rng(0).permutation(len(points))]
+    cloud = Frame(points_m=points, gravity=frame.gravity, source="cloud")
+    report = GeometricDetector().detect(cloud)
+    assert report.label == direction
+    assert report.stairs.riser_height_m == pytest.approx(truth.stairs.riser_height_m, abs=0.012)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        truth.stairs.first_step.distance_m, abs=0.05)
+    assert report.camera_height_m == pytest.approx(truth.camera_height_m, abs=0.03)
+
+
+def test_cloud_behind_the_camera_is_none():
+    points = np.random.default_rng(1).normal(size=(500, 3)).astype(np.float32)
+    points[:, 2] = -np.abs(points[:, 2]) - 1.0
+    report = GeometricDetector().detect(Frame(points_m=points))
+    assert report.label == "none" and "points in front" in report.extra["reason"]

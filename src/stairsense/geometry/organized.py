@@ -72,3 +72,31 @@ def grid_normals(grid: np.ndarray, gap: int = 1) -> np.ndarray:
         n = n / norm
         flip = np.sum(n * grid, axis=-1, keepdims=True) > 0
     return np.where(flip, -n, n)
+
+
+def range_image(points_m: np.ndarray, max_pixels: int = 640 * 480
+                ) -> tuple[np.ndarray, CameraIntrinsics] | None:
+    """A z-depth image of an unorganized camera-frame cloud (N, 3) seen by a virtual
+    pinhole camera at the origin, square pixels, 4:3, its field of view fitted to the
+    points (99.5th percentile of their angles) and its size to their number (about one
+    point per pixel, at most ``max_pixels``). The nearest point wins a pixel (z-buffer).
+    Returns (depth (H, W) float32 with NaN holes, intrinsics), or None when fewer than
+    100 points lie in front of the camera."""
+    p = np.asarray(points_m, dtype=np.float64)
+    p = p[np.isfinite(p).all(axis=1) & (p[:, 2] > 0.05)]
+    if len(p) < 100:
+        return None
+    tan_x = np.percentile(np.abs(p[:, 0] / p[:, 2]), 99.5)
+    tan_y = np.percentile(np.abs(p[:, 1] / p[:, 2]), 99.5)
+    pixels = int(min(max_pixels, max(64 * 48, len(p))))
+    width = int(np.sqrt(pixels * 4 / 3))
+    height = width * 3 // 4
+    f = min((width / 2) / max(tan_x, 1e-3), (height / 2) / max(tan_y, 1e-3))
+    intrinsics = CameraIntrinsics(width, height, f, f, (width - 1) / 2, (height - 1) / 2)
+    u = np.rint(f * p[:, 0] / p[:, 2] + intrinsics.cx).astype(np.intp)
+    v = np.rint(f * p[:, 1] / p[:, 2] + intrinsics.cy).astype(np.intp)
+    inside = (u >= 0) & (u < width) & (v >= 0) & (v < height)
+    flat = np.full(width * height, np.inf)
+    np.minimum.at(flat, v[inside] * width + u[inside], p[inside, 2])
+    depth = np.where(np.isfinite(flat), flat, np.nan).astype(np.float32).reshape(height, width)
+    return depth, intrinsics

@@ -23,7 +23,9 @@ floor is found):
    ascending stairs, where seen, fix each foot line without the pixel-footprint bias.
 6. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
-   The flight is accepted when rises are regular and rise, run and 2R + T are plausible;
+   The flight is accepted when rises are regular and rise, run and 2R + T are plausible
+   (``step_rule_range_m``: building codes ask 0.55-0.70 m, the range is wider for old,
+   outdoor and mock-up stairs);
    a single edge counts only as a hazard of at least ``single_step_min_rise_m``, above
    kerb height (the simulator's truth uses the same rule at 0.12 m), and at least
    ``single_step_min_width_m`` wide (a step across a way, not a box on a table), at most
@@ -32,6 +34,8 @@ floor is found):
    view at more than ``max_heading_deg`` are not reported (noise bands of ramps and walls
    seen obliquely are the usual cause).
 
+Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
+a virtual pinhole camera fitted to them (:func:`stairsense.geometry.organized.range_image`).
 Frames the method cannot use (too few valid points, no floor) give ``none`` with a reason
 in ``extra["reason"]``.
 """
@@ -49,6 +53,7 @@ from stairsense.geometry.organized import (
     grid_normals,
     grid_points,
     grid_steps,
+    range_image,
     row_differences,
     smooth_along_rows,
 )
@@ -95,6 +100,7 @@ class GeometricDetector:
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_distance_m: float = 3.0, max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
+                 step_rule_range_m=(0.42, 0.85),
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -115,6 +121,7 @@ class GeometricDetector:
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.search_run_min_rise_m = search_run_min_rise_m
+        self.step_rule_range_m = tuple(step_rule_range_m)
         self.camera_height_range_m = tuple(camera_height_range_m)
 
     # ------------------------------------------------------------------ the pipeline
@@ -134,13 +141,18 @@ class GeometricDetector:
                                camera_height_m=camera_height, timing_ms=timing,
                                extra={"reason": reason})
 
+        depth, intrinsics = frame.depth_m, frame.intrinsics
         if not frame.is_organized:
-            return none("unorganized point clouds are not supported by this method yet")
-        h, w = frame.depth_m.shape
+            # A camera-frame cloud: seen by a virtual pinhole camera, it is a depth image.
+            image = range_image(frame.points_m)
+            if image is None:
+                return none("fewer than 100 points in front of the camera")
+            depth, intrinsics = image
+        h, w = depth.shape
         if h < 32 or w < 32:
             return none(f"depth image {w}x{h} is too small (at least 32x32)")
         rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
-        cam = grid_points(frame.depth_m, frame.intrinsics, rs, cs)
+        cam = grid_points(depth, intrinsics, rs, cs)
         valid = np.isfinite(cam[..., 2])
         if valid.sum() < 0.05 * valid.size:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")
@@ -162,9 +174,9 @@ class GeometricDetector:
         d_z = np.abs(diff[..., 2])
         # Height noise of a row difference: the sensor's z-depth noise (D435 model:
         # z^2 * 0.08 px / (f B)), scaled by the ray's vertical share.
-        depth = cam[..., 2]
+        z_cam = cam[..., 2]
         with np.errstate(invalid="ignore", divide="ignore"):
-            sigma_h = (depth ** 2 * (STEREO_SUBPIXEL_PX / (frame.intrinsics.fx * STEREO_BASELINE_M))
+            sigma_h = (z_cam ** 2 * (STEREO_SUBPIXEL_PX / (intrinsics.fx * STEREO_BASELINE_M))
                        * np.abs(pts[..., 2]) / np.sqrt(np.einsum("...i,...i", pts, pts)))
             finite = np.isfinite(pts[..., 2])
             flat = finite & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
@@ -534,6 +546,9 @@ class GeometricDetector:
         if n >= 2 and not (self.min_run_m <= run <= self.max_run_m
                            and np.all(runs > 0.5 * self.min_run_m)):
             return f"run {run:.3f} m implausible or irregular"
+        lo, hi = self.step_rule_range_m
+        if n >= 2 and not lo <= 2 * rise + run <= hi:
+            return f"2R + T = {2 * rise + run:.2f} m outside {lo}-{hi} m"
         widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
         travel = model["travel"]
         heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
