@@ -201,9 +201,12 @@ class GeometricDetector:
                 models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
                                            direction))
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
-        # found more often but pulled down on oblique nosings: raw first where both work.
-        models.append(self._nosing_flight(pts, raw, levels, floor))
-        models.append(self._nosing_flight(pts, pts, levels, floor))
+        # found more often but pulled down on oblique nosings: the averaged ones only
+        # where the raw ones make no plausible flight.
+        nosings = self._nosing_flight(pts, raw, levels, floor)
+        if nosings is None or isinstance(self._report(nosings, camera_height, frame), str):
+            nosings = self._nosing_flight(pts, pts, levels, floor)
+        models.append(nosings)
         models = [m for m in models if m is not None]
         lap("edges")
         if not models:
@@ -249,9 +252,8 @@ class GeometricDetector:
         a, b = _pooled_tilt(p[::4], lab[::4], len(peaks))  # two slopes: a quarter suffices
         tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
         if 0.0 < tilt < 4.0:
-            for grid in (pts, raw):
+            for grid in (pts, raw, p):
                 grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
-            p = raw.reshape(-1, 3)[idx]
             peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
             lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
         else:
