@@ -196,7 +196,9 @@ class GeometricDetector:
         transitions = _column_transitions(level_of)
         models = []
         for direction in ("up", "down"):
-            chain = self._chain(levels, transitions, floor, direction)
+            start = self._lowest_start(levels, transitions, floor) if direction == "up" \
+                else floor
+            chain = self._chain(levels, transitions, start, direction)
             if len(chain) >= 2:
                 models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
                                            direction))
@@ -287,6 +289,24 @@ class GeometricDetector:
         votes = np.bincount(lab[first_row[cols], cols], minlength=len(levels))
         return int(np.argmax(votes))
 
+    def _lowest_start(self, levels: list[Level], transitions: np.ndarray, floor: int) -> int:
+        """Where an ascending flight starts: close to the first step, the first tread can
+        fill the bottom of the image and pass for the floor. A level one step-like rise
+        lower, within camera-height range, that runs into it in at least
+        ``min_edge_points`` image columns is the real floor (repeated while one exists)."""
+        counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
+        np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
+        lo, hi = self.camera_height_range_m
+        start = floor
+        while True:
+            below = [j for j, lev in enumerate(levels)
+                     if self.min_rise_m <= levels[start].height_m - lev.height_m
+                     <= self.max_rise_m and lo <= -lev.height_m <= hi
+                     and counts[j, start] >= self.min_edge_points]
+            if not below:
+                return start
+            start = max(below, key=lambda j: counts[j, start])
+
     def _chain(self, levels: list[Level], transitions: np.ndarray, floor: int,
                direction: str) -> list[tuple[int, int]]:
         """The stairs graph from the floor: ``(level index, step number k)`` pairs (the
@@ -313,8 +333,16 @@ class GeometricDetector:
             rows, cols = pairs[sel, 0], pairs[sel, 1]
             if len(rows) < self.min_edge_points:
                 break
-            groups.append((ka + 1, pts[rows, cols, :2].astype(float),
-                           np.abs(diff[rows, cols, :2]).astype(float)))
+            xy = pts[rows, cols, :2].astype(float)
+            step = np.abs(diff[rows, cols, :2]).astype(float)
+            if direction == "up":
+                # Through open risers the lower level shows beyond the edge; then the
+                # nearer start of the upper level (its nosing) marks the edge instead.
+                start = pts[pairs[sel, 4], cols, :2].astype(float)
+                nearer = np.hypot(*start.T) < np.hypot(*xy.T) - 0.05
+                xy[nearer] = start[nearer]
+                step[nearer] = -np.abs(diff[pairs[sel, 4], cols, :2][nearer])
+            groups.append((ka + 1, xy, step))
         if not groups:
             return None
         lines = _edge_lines([xy for _, xy, _ in groups])
@@ -330,9 +358,10 @@ class GeometricDetector:
             if keep.sum() < self.min_edge_points:
                 break
             s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
-            # The last point of the nearer level lies up to one grid row before the edge:
-            # half a row's advance along the travel direction, on average.
-            s_edge = s + 0.25 * np.abs(step @ travel)
+            # The last point of the nearer level lies up to one grid row before the edge
+            # (the first point of the farther one up to one row after it, its row step
+            # negative): half a row's advance along the travel direction, on average.
+            s_edge = s + 0.25 * np.sign(step[:, 0] + step[:, 1]) * np.abs(step @ travel)
             lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
             if lateral[1] - lateral[0] < 0.1:
                 break
@@ -647,9 +676,10 @@ def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, 
 
 
 def _column_transitions(level_of: np.ndarray) -> np.ndarray:
-    """(M, 4) int rows (row, col, level_from, level_to): walking up each image column
-    (away from the camera), the last point of one level before the next level begins.
-    The next level must hold for two points in a row (a lone point is noise)."""
+    """(M, 5) int rows (row, col, level_from, level_to, row_to): walking up each image
+    column (away from the camera), the last point of one level before the next level
+    begins, and the first point of that next level. The next level must hold for two
+    points in a row (a lone point is noise)."""
     h, w = level_of.shape
     lab = level_of[::-1]  # row 0 is now the bottom of the image
     rows = np.arange(h)[:, None]
@@ -664,7 +694,7 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     change = (lab >= 0) & (prev_lab >= 0) & (prev_lab != lab) & (confirm == lab)
     r, c = np.nonzero(change)
     src_row = h - 1 - prev[r, c]
-    return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c]])
+    return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
 
 def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04
