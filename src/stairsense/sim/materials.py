@@ -43,7 +43,8 @@ def _colour(rng: np.random.Generator, lo: float, hi: float, tint: float = 0.15) 
 
 
 def _fill(colour: np.ndarray, shade: np.ndarray) -> np.ndarray:
-    return np.clip(shade[..., None] * colour[None, None, :], 0.0, 1.0).astype(np.float32)
+    out = np.asarray(shade, np.float32)[..., None] * np.asarray(colour, np.float32)
+    return np.clip(out, 0.0, 1.0, out=out)
 
 
 def tile(rng, size=TEXTURE_SIZE):

@@ -40,7 +40,10 @@ class SceneMesh:
         vertices = np.asarray(vertices, dtype=np.float64)
         triangles = np.asarray(triangles, dtype=np.int64)
         n = len(triangles)
-        kind_ids = np.vectorize(KIND_ID.__getitem__)(np.broadcast_to(np.asarray(kind), (n,)))
+        if isinstance(kind, str):
+            kind_ids = np.full(n, KIND_ID[kind])
+        else:
+            kind_ids = np.array([KIND_ID[k] for k in np.asarray(kind).tolist()])
         self.vertices.append(vertices)
         self.triangles.append(triangles + self._num_vertices)
         self.kind.append(kind_ids.astype(np.int16))

@@ -22,6 +22,7 @@ Truth report (SPEC fields, in the camera's floor frame), with these definitions:
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from stairsense.geometry import project_points
@@ -122,19 +123,16 @@ def _heading_deg(direction_xy: np.ndarray) -> float:
 def image_boxes(scene: Scene, render: RenderResult, labels: np.ndarray,
                 min_pixels: int = 20) -> list[dict]:
     """2-D boxes ``[u0, v0, u1, v1]`` (pixels, inclusive) of the staircase and every object."""
-    boxes = []
-    stairs = labels >= LABEL_TREAD_BASE
-    if stairs.sum() >= min_pixels:
-        vs, us = np.nonzero(stairs)
-        boxes.append({"class": "stairs", "box": [int(us.min()), int(vs.min()), int(us.max()),
-                                                 int(vs.max())], "pixels": int(stairs.sum())})
-    for inst, cls in sorted(scene.objects.items()):
-        mask = render.instance == inst
-        count = int(mask.sum())
+    def box(mask: np.ndarray, cls: str) -> None:
+        count = cv2.countNonZero(mask)
         if count >= min_pixels:
-            vs, us = np.nonzero(mask)
-            boxes.append({"class": cls, "box": [int(us.min()), int(vs.min()), int(us.max()),
-                                                int(vs.max())], "pixels": count})
+            u, v, w, h = cv2.boundingRect(mask)
+            boxes.append({"class": cls, "box": [u, v, u + w - 1, v + h - 1], "pixels": count})
+
+    boxes: list[dict] = []
+    box((labels >= LABEL_TREAD_BASE).view(np.uint8), "stairs")
+    for inst, cls in sorted(scene.objects.items()):
+        box((render.instance == inst).view(np.uint8), cls)
     return boxes
 
 
