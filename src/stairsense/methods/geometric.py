@@ -415,7 +415,7 @@ class GeometricDetector:
         if len(chain) < 1 or (lab == 0).sum() < self.min_edge_points:
             return None
         groups = [p[lab == k, :2] for k in chain]
-        lines = _edge_lines(groups)
+        lines = _edge_lines(groups, nearest_first=True)
         if lines is None:
             return None
         travel, inliers = lines
@@ -697,12 +697,14 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
 
-def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04
+def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False
                 ) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Parallel lines through 2-D point groups with outliers: a Hough search over the
     normal direction (1 deg steps within +-80 deg of forward) for the direction along which
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
-    refinement on the inliers. Returns (unit normal, inlier mask per group) or None."""
+    refinement on the inliers. With ``nearest_first`` the first group's line is its
+    nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
+    foot at floor height). Returns (unit normal, inlier mask per group) or None."""
     angles = np.radians(np.arange(-80.0, 80.5, 1.0))
     normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     score = np.zeros(len(angles))
@@ -721,9 +723,9 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04
     for _ in range(2):
         masks = []
         cov = np.zeros((2, 2))
-        for g in groups:
+        for i, g in enumerate(groups):
             s = g @ normal
-            centre = _densest(s, window_m)
+            centre = _densest(s, window_m, 0.3 if nearest_first and i == 0 else None)
             m = np.abs(s - centre) <= window_m
             masks.append(m)
             if m.sum() >= 2:
@@ -736,11 +738,16 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04
     return normal, masks
 
 
-def _densest(s: np.ndarray, window_m: float) -> float:
-    """Centre of the ``window_m``-wide interval holding the most values of ``s``."""
+def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None) -> float:
+    """Centre of the ``window_m``-wide interval holding the most values of ``s``; with
+    ``nearest_share``, of the nearest (smallest s) interval holding at least that share
+    of the most."""
     ss = np.sort(s)
     hi = np.searchsorted(ss, ss + window_m, side="right")
-    i = int(np.argmax(hi - np.arange(len(ss))))
+    counts = hi - np.arange(len(ss))
+    i = int(np.argmax(counts))
+    if nearest_share is not None:
+        i = int(np.flatnonzero(counts >= min(counts[i], max(3, nearest_share * counts[i])))[0])
     return float(np.median(ss[i:hi[i]]))
 
 
