@@ -404,9 +404,10 @@ class GeometricDetector:
                     & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
         rows, cols = np.nonzero(jump)
         p = raw[rows + 2, cols].astype(float)
+        beyond_z = pts[rows, cols, 2].astype(float)  # what each jump lands on
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
-        p, depth_below = p[keep], depth_below[keep]
+        p, depth_below, beyond_z = p[keep], depth_below[keep], beyond_z[keep]
         if len(p) < 2 * self.min_edge_points:
             return None
         lab = _nosing_comb(depth_below, self.min_rise_m, self.max_rise_m,
@@ -445,12 +446,24 @@ class GeometricDetector:
                 break
         nosing_levels[0] = levels[floor]
         if len(edges) == 1:
-            # One nosing: the level below it, where the points show one, gives the rise.
+            # One nosing: the level below it gives the rise, where the points show one;
+            # else what the drop-off's jumps land on, if they agree on one step's drop.
             below = [lev for lev in levels
                      if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
-            if not below:
-                return None
-            nosing_levels.append(max(below, key=lambda lev: lev.count))
+            if below:
+                nosing_levels.append(max(below, key=lambda lev: lev.count))
+            else:
+                drop = floor_z - beyond_z[lab == 0][inliers[0]]
+                drop = drop[np.isfinite(drop)]
+                if len(drop) < self.min_edge_points:
+                    return None
+                # The most common drop: landings far beyond scatter (noise, tilt).
+                rise = _densest(drop, 0.03)
+                near = np.abs(drop - rise) <= 0.03
+                if not self.min_rise_m <= rise <= self.max_rise_m or near.mean() < 0.1:
+                    return None
+                nosing_levels.append(Level(floor_z - rise, 1.25 * float(drop[near].std()) /
+                                           np.sqrt(near.sum()), int(near.sum())))
         return {"hypothesis": "nosings" if raw is not pts else "nosings-averaged",
                 "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
