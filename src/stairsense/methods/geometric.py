@@ -98,7 +98,7 @@ class GeometricDetector:
                  min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.26,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
-                 single_step_max_distance_m: float = 3.0, max_heading_deg: float = 60.0,
+                 single_step_max_distance_m=(3.0, 5.0), max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.42, 0.85),
                  camera_height_range_m=(0.15, 2.2)):
@@ -117,7 +117,7 @@ class GeometricDetector:
         self.max_run_m = max_run_m
         self.single_step_min_rise_m = single_step_min_rise_m
         self.single_step_min_width_m = single_step_min_width_m
-        self.single_step_max_distance_m = single_step_max_distance_m
+        self.single_step_max_distance_m = tuple(single_step_max_distance_m)
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.search_run_min_rise_m = search_run_min_rise_m
@@ -604,7 +604,8 @@ class GeometricDetector:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
         if n == 1 and (rise < self.single_step_min_rise_m or rise > 0.23
                        or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0
-                       or edges[0].distance_m > self.single_step_max_distance_m):
+                       or edges[0].distance_m > self.single_step_max_distance_m[
+                           0 if direction == "up" else 1]):
             return "a single edge that is no step hazard"
         sign = 1.0 if direction == "up" else -1.0
         steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
