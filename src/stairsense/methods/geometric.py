@@ -356,7 +356,7 @@ class GeometricDetector:
         found: dict[int, Edge] = {}
         for (number, xy, step), keep in zip(groups, inliers):
             if keep.sum() < self.min_edge_points:
-                break
+                continue  # placed from its neighbours below, if they are found
             s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
             # The last point of the nearer level lies up to one grid row before the edge
             # (the first point of the farther one up to one row after it, its row step
@@ -364,7 +364,7 @@ class GeometricDetector:
             s_edge = s + 0.25 * np.sign(step[:, 0] + step[:, 1]) * np.abs(step @ travel)
             lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
             if lateral[1] - lateral[0] < 0.1:
-                break
+                continue
             distance = float(np.median(s_edge))
             se = 1.25 * float(np.std(s_edge)) / np.sqrt(len(s_edge))
             if direction == "up" and number in height_of:
@@ -375,8 +375,7 @@ class GeometricDetector:
             found[number] = Edge(distance, se, 0.0, lateral, len(s))
         if not found:
             return None
-        numbers = sorted(found)
-        if numbers[0] != 1:
+        if 1 not in found and len(found) < 2:
             return None
         edges = _fill_edges(found)
         kept = [(j, k) for j, k in chain if k <= len(edges)]
@@ -864,8 +863,9 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
 
 
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
-    """Edges 1..max(found) in order; one missing between two found ones (its level was
-    not seen) is placed by the least-squares line through the found distances."""
+    """Edges 1..max(found) in order; one not found (its level or its points too thin to
+    see) is placed by the least-squares line through the found distances, which needs
+    two found edges."""
     numbers = np.array(sorted(found), dtype=float)
     out = []
     for i in range(1, int(numbers[-1]) + 1):
@@ -876,7 +876,7 @@ def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
             break
         dist = np.array([found[int(j)].distance_m for j in numbers])
         slope, intercept = np.polyfit(numbers, dist, 1)
-        near = found[max(j for j in found if j < i)]
+        near = found[min(found, key=lambda j: abs(j - i))]
         out.append(Edge(float(intercept + slope * i), 2.0 * near.distance_se_m + 0.01, 0.0,
                         near.lateral_m, 0))
     return out
