@@ -325,10 +325,13 @@ class GeometricDetector:
         transitions), their shared direction and distances; an edge hidden by a missing
         level is filled in one run on; None without a well-supported edge."""
         groups = []
-        for i, (a, ka) in enumerate(chain[:-1]):
-            # The end of level a, whichever later level of the flight comes next in the
-            # column (thin treads may be skipped), marks edge ka + 1.
-            later = [b for b, _ in chain[i + 1:]]
+        sign = 1.0 if direction == "up" else -1.0
+        heights = np.array([lev.height_m for lev in levels])
+        for a, ka in chain[:-1]:
+            # The end of level a, whichever level beyond it comes next in the column (thin
+            # treads may be skipped, riser points averaged with a tread make false levels
+            # between), marks edge ka + 1.
+            later = np.flatnonzero(sign * (heights - heights[a]) > 0.03)
             sel = (pairs[:, 2] == a) & np.isin(pairs[:, 3], later)
             rows, cols = pairs[sel, 0], pairs[sel, 1]
             if len(rows) < self.min_edge_points:
@@ -482,8 +485,10 @@ class GeometricDetector:
         side = np.array([-travel[1], travel[0]])
         p = pts[np.isfinite(pts[..., 2])]
         t = p[:, :2] @ side.astype(np.float32)
-        lat_lo = min(e.lateral_m[0] for e in edges) - 0.05
-        lat_hi = max(e.lateral_m[1] for e in edges) + 0.05
+        # The middle of the flight's width: side walls and railings stay out.
+        lat_lo = min(e.lateral_m[0] for e in edges)
+        lat_hi = max(e.lateral_m[1] for e in edges)
+        lat_lo, lat_hi = lat_lo + 0.1 * (lat_hi - lat_lo), lat_hi - 0.1 * (lat_hi - lat_lo)
         p, t = p[(t >= lat_lo) & (t <= lat_hi)], t[(t >= lat_lo) & (t <= lat_hi)]
         s = p[:, :2] @ travel.astype(np.float32)
         order = np.argsort(s)
