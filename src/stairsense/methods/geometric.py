@@ -10,34 +10,42 @@ floor is found):
    (:func:`stairsense.geometry.gravity.estimate_up`). Either is refined below.
 3. **Surfaces.** Points go to the floor frame and are averaged along image rows (never across
    them, so treads and risers do not mix). A point is *flat* where its surface, followed down
-   the image column, rises less than ``flat_slope_deg``, *vertical* where it advances less
-   than ``vertical_slope_deg`` from the vertical.
-4. **Levels.** The heights of flat points form peaks (treads, landings, floors). A pooled
-   tilt fit (one slope for all levels, a height per level) removes the IMU's tilt error.
-   The floor is the level the nearest flat points lie on, 0.15-2.2 m below the camera; the
-   camera height is measured from it.
-5. **Step edges.** Walking up each image column, every change from one level to the next
-   marks a point of the edge between them: for descending stairs the nosing where the upper
-   level drops away, for ascending ones the foot of the riser. The edge lines share one
-   direction (pooled principal axis, trimmed), which gives the heading; the riser points of
-   ascending stairs, where seen, fix each foot line without the pixel-footprint bias.
-6. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
+   the image column, rises less than ``flat_slope_deg`` (plus the D435 height noise there),
+   *vertical* where it advances less than ``vertical_slope_deg`` from the vertical.
+4. **Levels.** The heights of flat points (unaveraged) form peaks: treads, landings,
+   floors. A pooled tilt fit (one slope for all levels, a height per level) removes the
+   IMU's tilt error. The floor is the level met first, lowest in the image, in most image
+   columns, 0.15-2.2 m below the camera (or, for an ascending flight, the level below it
+   that runs into it: a first tread can fill the bottom of the view); the camera height is
+   measured from it.
+5. **Levels hypothesis.** The stairs graph is the regular rise R that explains most levels
+   as the floor plus k R (:func:`_regular_chain`). Walking up each image column, the end of
+   a level of the flight, where a level beyond it begins, marks a point of the next step
+   edge (through open risers, the nearer start of the upper level does). The edge lines
+   share one direction (Hough search and pooled principal axis), which gives the heading;
+   riser points, where seen, fix each foot line; an edge too thin to see is placed from the
+   others; the flight is followed past its last level one run at a time (:meth:`_extend`).
+6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
+   jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
+   found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line.
+   A lone drop-off takes its rise from what its jumps land on. Descending flights are
+   judged by this hypothesis where it makes a plausible flight.
+7. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
    (``step_rule_range_m``: building codes ask 0.55-0.70 m, the range is wider for old,
-   outdoor and mock-up stairs);
-   a single edge counts only as a hazard of at least ``single_step_min_rise_m``, above
-   kerb height (the simulator's truth uses the same rule at 0.12 m), and at least
-   ``single_step_min_width_m`` wide (a step across a way, not a box on a table), at most
-   0.23 m high, facing the camera within 45 deg and within ``single_step_max_distance_m``
-   (farther, one edge alone is too often a shadow or a stripe). Flights crossing the
-   view at more than ``max_heading_deg`` are not reported (noise bands of ramps and walls
-   seen obliquely are the usual cause).
+   outdoor and mock-up stairs); a single edge counts only as a hazard of at least
+   ``single_step_min_rise_m``, above kerb height (the simulator's truth uses the same rule
+   at 0.12 m), at least ``single_step_min_width_m`` wide (a step across a way, not a box on
+   a table), at most 0.23 m high, facing the camera within 45 deg and within
+   ``single_step_max_distance_m`` (ascending, descending; farther, one edge alone is too
+   often a shadow or a stripe). Flights crossing the view at more than ``max_heading_deg``
+   are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
 
 Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
 a virtual pinhole camera fitted to them (:func:`stairsense.geometry.organized.range_image`).
-Frames the method cannot use (too few valid points, no floor) give ``none`` with a reason
-in ``extra["reason"]``.
+Frames the method cannot use (too few valid points, no floor, no plausible flight) give
+``none`` with a reason in ``extra["reason"]``.
 """
 
 from __future__ import annotations
