@@ -37,9 +37,9 @@ floor is found):
    outdoor and mock-up stairs); a single edge counts only as a hazard of at least
    ``single_step_min_rise_m``, above kerb height (the simulator's truth uses the same rule
    at 0.12 m), at least ``single_step_min_width_m`` wide (a step across a way, not a box on
-   a table), at most 0.23 m high, facing the camera within 45 deg and within
-   ``single_step_max_distance_m`` (ascending, descending; farther, one edge alone is too
-   often a shadow or a stripe). Flights crossing the view at more than ``max_heading_deg``
+   a table), seen in ``single_step_min_points`` columns, at most 0.23 m high, facing the
+   camera within 45 deg and within ``single_step_max_distance_m`` (ascending, descending;
+   farther, one edge alone is too often a shadow or a stripe). Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
 
 Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
@@ -106,7 +106,8 @@ class GeometricDetector:
                  min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.26,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
-                 single_step_max_distance_m=(3.0, 5.0), max_heading_deg: float = 60.0,
+                 single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
+                 max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.42, 0.85),
                  camera_height_range_m=(0.15, 2.2)):
@@ -126,6 +127,7 @@ class GeometricDetector:
         self.single_step_min_rise_m = single_step_min_rise_m
         self.single_step_min_width_m = single_step_min_width_m
         self.single_step_max_distance_m = tuple(single_step_max_distance_m)
+        self.single_step_min_points = single_step_min_points
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.search_run_min_rise_m = search_run_min_rise_m
@@ -616,6 +618,7 @@ class GeometricDetector:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
         if n == 1 and (rise < self.single_step_min_rise_m or rise > 0.23
                        or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0
+                       or edges[0].points < self.single_step_min_points
                        or edges[0].distance_m > self.single_step_max_distance_m[
                            0 if direction == "up" else 1]):
             return "a single edge that is no step hazard"
