@@ -215,9 +215,10 @@ class GeometricDetector:
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
         # found more often but pulled down on oblique nosings: the averaged ones only
         # where the raw ones make no plausible flight.
-        nosings = self._nosing_flight(pts, raw, levels, floor)
+        jumps = _occluding_jumps(pts)
+        nosings = self._nosing_flight(pts, raw, jumps, levels, floor, "nosings")
         if nosings is None or isinstance(self._report(nosings, camera_height, frame), str):
-            nosings = self._nosing_flight(pts, pts, levels, floor)
+            nosings = self._nosing_flight(pts, pts, jumps, levels, floor, "nosings-averaged")
         models.append(nosings)
         models = [m for m in models if m is not None]
         lap("edges")
@@ -397,25 +398,18 @@ class GeometricDetector:
                  "level_k": [k for _, k in kept]}
         return self._extend(pts, model)
 
-    def _nosing_flight(self, pts: np.ndarray, raw: np.ndarray, levels: list[Level],
-                       floor: int) -> dict | None:
+    def _nosing_flight(self, pts: np.ndarray, grid: np.ndarray, jumps, levels: list[Level],
+                       floor: int, hypothesis: str) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
-        occluding edge, where the range jumps away walking up an image column. The near
-        sides of those jumps pile up at heights 0, -R, -2R, ... below the floor; each pile
-        is one nosing line. Jumps are found in the row-averaged ``pts`` (less noise), but
-        the nosing points are taken from the unsmoothed ``raw`` grid: averaging along a row
-        that crosses an oblique nosing pulls its points down and away."""
+        occluding edge (``jumps``, from :func:`_occluding_jumps`). Their near sides pile up
+        at heights 0, -R, -2R, ... below the floor; each pile is one nosing line. The points
+        come from ``grid``: the unsmoothed one gives exact positions, the row-averaged
+        ``pts`` more of them (averaging along a row that crosses an oblique nosing pulls its
+        points down and away)."""
         floor_z = levels[floor].height_m
-        rng = np.hypot(pts[..., 0], pts[..., 1])
-        # Two rows apart (row r + 2 lies below row r in the image: nearer), so that a
-        # flying pixel in the middle of the jump does not split it.
-        near, far = rng[2:], rng[:-2]
-        with np.errstate(invalid="ignore"):
-            jump = ((far - near > np.maximum(0.06, 0.1 * near))
-                    & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
-        rows, cols = np.nonzero(jump)
-        p = raw[rows + 2, cols].astype(float)
+        rows, cols = jumps
+        p = grid[rows + 2, cols].astype(float)
         beyond_z = pts[rows, cols, 2].astype(float)  # what each jump lands on
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
@@ -476,8 +470,7 @@ class GeometricDetector:
                     return None
                 nosing_levels.append(Level(floor_z - rise, 1.25 * float(drop[near].std()) /
                                            np.sqrt(near.sum()), int(near.sum())))
-        return {"hypothesis": "nosings" if raw is not pts else "nosings-averaged",
-                "direction": "down", "travel": travel, "edges": edges,
+        return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
     def _extend(self, pts: np.ndarray, model: dict) -> dict:
@@ -692,7 +685,7 @@ def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, 
     if sel.sum() < 50:
         return 0.0, 0.0
     lab = lab[sel]
-    q = p[sel].astype(float)
+    q = p[sel]
     counts = np.maximum(np.bincount(lab, minlength=n_levels), 1).astype(float)
     means = np.stack([np.bincount(lab, q[:, i], minlength=n_levels) / counts
                       for i in range(3)], axis=1)
@@ -778,6 +771,18 @@ def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None)
     if nearest_share is not None:
         i = int(np.flatnonzero(counts >= min(counts[i], max(3, nearest_share * counts[i])))[0])
     return float(np.median(ss[i:hi[i]]))
+
+
+def _occluding_jumps(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of the far side of every jump away in range, walking up each image
+    column of the (h, w, 3) floor-frame grid, onto something lower; the near side is two
+    rows below (two rows apart, so that a flying pixel in the jump does not split it)."""
+    rng = np.hypot(pts[..., 0], pts[..., 1])
+    near, far = rng[2:], rng[:-2]
+    with np.errstate(invalid="ignore"):
+        jump = ((far - near > np.maximum(0.06, 0.1 * near))
+                & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
+    return np.nonzero(jump)
 
 
 def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
