@@ -369,6 +369,17 @@ class GeometricDetector:
         height_of = {k: levels[j].height_m for j, k in chain}
         found: dict[int, Edge] = {}
         for (number, xy, step), keep in zip(groups, inliers):
+            if found:
+                # Edges come in order, one run (within building norms) apart: the line of
+                # this group is its densest one in that range, not anywhere.
+                last = max(found)
+                s_all = xy @ travel
+                gap = number - last
+                window = ((s_all > found[last].distance_m + 0.5 * self.min_run_m * gap)
+                          & (s_all < found[last].distance_m + self.max_run_m * gap))
+                if window.sum() >= self.min_edge_points:
+                    centre = _densest(s_all[window], 0.04)
+                    keep = np.abs(s_all - centre) <= 0.04
             if keep.sum() < self.min_edge_points:
                 continue  # placed from its neighbours below, if they are found
             s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
