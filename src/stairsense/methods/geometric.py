@@ -33,8 +33,8 @@ floor is found):
 7. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
-   (``step_rule_range_m``: building codes ask 0.55-0.70 m, the range is wider for old,
-   outdoor and mock-up stairs); a single edge counts only as a hazard of at least
+   (``step_rule_range_m``: building codes ask 0.55-0.70 m; the range covers every riser
+   0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs); a single edge counts only as a hazard of at least
    ``single_step_min_rise_m``, above kerb height (the simulator's truth uses the same rule
    at 0.12 m), at least ``single_step_min_width_m`` wide (a step across a way, not a box on
    a table), seen in ``single_step_min_points`` columns, at most 0.23 m high, facing the
@@ -109,7 +109,7 @@ class GeometricDetector:
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
-                 step_rule_range_m=(0.42, 0.85),
+                 step_rule_range_m=(0.38, 0.90),
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -463,24 +463,22 @@ class GeometricDetector:
                 break
         nosing_levels[0] = levels[floor]
         if len(edges) == 1:
-            # One nosing: the level below it gives the rise, where the points show one;
-            # else what the drop-off's jumps land on, if they agree on one step's drop.
+            # One nosing: its rise is the drop its jumps land on, where they agree on one
+            # within a step's range (landings far beyond scatter with noise and tilt);
+            # else the best-populated level a step below, where the points show one.
+            drop = floor_z - beyond_z[lab == 0][inliers[0]]
+            drop = drop[np.isfinite(drop) & (drop >= self.min_rise_m) & (drop <= self.max_rise_m)]
+            rise = _densest(drop, 0.03) if len(drop) >= self.min_edge_points else np.nan
+            near = np.abs(drop - rise) <= 0.03
             below = [lev for lev in levels
                      if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
-            if below:
-                nosing_levels.append(max(below, key=lambda lev: lev.count))
-            else:
-                drop = floor_z - beyond_z[lab == 0][inliers[0]]
-                drop = drop[np.isfinite(drop)]
-                if len(drop) < self.min_edge_points:
-                    return None
-                # The most common drop: landings far beyond scatter (noise, tilt).
-                rise = _densest(drop, 0.03)
-                near = np.abs(drop - rise) <= 0.03
-                if not self.min_rise_m <= rise <= self.max_rise_m or near.mean() < 0.1:
-                    return None
+            if np.isfinite(rise) and near.sum() >= self.min_edge_points:
                 nosing_levels.append(Level(floor_z - rise, 1.25 * float(drop[near].std()) /
                                            np.sqrt(near.sum()), int(near.sum())))
+            elif below:
+                nosing_levels.append(max(below, key=lambda lev: lev.count))
+            else:
+                return None
         return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
