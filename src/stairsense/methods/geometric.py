@@ -50,6 +50,7 @@ Frames the method cannot use (too few valid points, no floor, no plausible fligh
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -103,7 +104,7 @@ class GeometricDetector:
                  flat_slope_deg: float = 14.0, flat_noise_sigmas: float = 1.5,
                  vertical_slope_deg: float = 30.0,
                  level_tolerance_m: float = 0.035, min_level_points: int = 25,
-                 min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.26,
+                 min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.24,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
@@ -403,6 +404,8 @@ class GeometricDetector:
         if 1 not in found and len(found) < 2:
             return None
         edges = _fill_edges(found)
+        if not edges:
+            return None
         kept = [(j, k) for j, k in chain if k <= len(edges)]
         model = {"hypothesis": "levels", "direction": direction, "travel": travel,
                  "edges": edges, "levels": [levels[j] for j, _ in kept],
@@ -895,8 +898,17 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
     """Edges 1..max(found) in order; one not found (its level or its points too thin to
     see) is placed by the least-squares line through the found distances, which needs
-    two found edges."""
-    numbers = np.array(sorted(found), dtype=float)
+    two found edges; the flight stops before two missing edges in a row."""
+    numbers = sorted(found)
+    # Up to the first gap of two or more edges: that far, the line is a guess.
+    for j, (a, b) in enumerate(itertools.pairwise([0, *numbers])):
+        if b - a > 2:
+            numbers = numbers[:j]
+            break
+    if not numbers:
+        return []
+    numbers = np.array(numbers, dtype=float)
+    found = {int(j): found[int(j)] for j in numbers}
     out = []
     for i in range(1, int(numbers[-1]) + 1):
         if i in found:
