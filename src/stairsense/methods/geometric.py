@@ -424,7 +424,7 @@ class GeometricDetector:
         floor_z = levels[floor].height_m
         rows, cols = jumps
         p = grid[rows + 2, cols].astype(float)
-        beyond_z = pts[rows, cols, 2].astype(float)  # what each jump lands on
+        beyond_z = grid[rows, cols, 2].astype(float)  # what each jump lands on
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
         p, depth_below, beyond_z = p[keep], depth_below[keep], beyond_z[keep]
@@ -476,8 +476,9 @@ class GeometricDetector:
             below = [lev for lev in levels
                      if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
             if np.isfinite(rise) and near.sum() >= self.min_edge_points:
-                nosing_levels.append(Level(floor_z - rise, 1.25 * float(drop[near].std()) /
-                                           np.sqrt(near.sum()), int(near.sum())))
+                # Landings beyond are few and far: at least 1.5 cm of honest uncertainty.
+                nosing_levels.append(Level(floor_z - rise, max(0.015, 1.25 * float(
+                    drop[near].std()) / np.sqrt(near.sum())), int(near.sum())))
             elif below:
                 nosing_levels.append(max(below, key=lambda lev: lev.count))
             else:
