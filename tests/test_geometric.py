@@ -20,12 +20,14 @@ CAM = generate.CAMERA_PRESETS["d435-848x480"]
 
 
 def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17, tread_m=0.28,
-                  distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3):
+                  distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3,
+                  closed_risers=True):
     """One frame of a straight flight with walls, the camera pitched at its first steps."""
     rng = np.random.default_rng(seed)
     params = scenes.StairParams(direction=direction, num_steps=num_steps, riser_m=riser_m,
                                 tread_m=tread_m, width_m=1.3, distance_m=distance_m,
-                                heading_deg=heading_deg, nosing_m=0.02)
+                                heading_deg=heading_deg, nosing_m=0.02,
+                                closed_risers=closed_risers)
     scene = scenes.build_stairs(rng, params)
     dz = 2 * riser_m * (1 if direction == "up" else -1)
     pitch = float(np.degrees(np.arctan2(height_m - dz, distance_m + 2 * tread_m)))
@@ -70,6 +72,31 @@ def test_d435_flight_geometry(direction, gravity):
     # The reported one-sigma uncertainty is small and positive.
     assert 0.0 < s.riser_height_std_m < 0.01
     assert 0.0 < report.confidence <= 1.0
+
+
+def test_open_risers_first_step_is_the_first_nosing():
+    """Through open risers the camera sees the floor under the first treads; the first
+    edge is still where the flight begins, not where the floor disappears."""
+    frame, truth = render_flight("up", D435Sensor(serial=2), closed_risers=False)
+    report = GeometricDetector().detect(frame)
+    assert report.label == "up"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        truth.stairs.first_step.distance_m, abs=0.05)
+
+
+@pytest.mark.parametrize("distance_m", [1.5, 3.5])
+def test_single_step_down_is_a_hazard(distance_m):
+    """One 0.18 m drop: the floor's edge is the only nosing; its rise comes from the
+    points beyond it."""
+    frame, truth = render_flight("down", D435Sensor(serial=4), num_steps=1, riser_m=0.18,
+                                 distance_m=distance_m)
+    assert truth.label == "down" and truth.stairs.num_steps == 1
+    report = GeometricDetector().detect(frame)
+    assert report.label == "down"
+    assert report.stairs.num_steps == 1
+    assert report.stairs.riser_height_m == pytest.approx(0.18, abs=0.03)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        truth.stairs.first_step.distance_m, abs=0.08)
 
 
 @pytest.mark.parametrize("family", ["floor", "kerb", "ramp", "bench", "table", "bookshelf",

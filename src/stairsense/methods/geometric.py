@@ -458,9 +458,12 @@ class GeometricDetector:
                               0.0, lateral, len(s)))
         if not edges:
             return None
-        # Keep the regular part of the flight: runs within 35 % of the first one.
+        # Keep the regular part of the flight: a plausible first run (flying pixels just
+        # behind a lone drop-off make a false second nosing), the others within 35 % of it.
         dist = [e.distance_m for e in edges]
-        for i in range(2, len(dist)):
+        if len(dist) > 1 and not 0.5 * self.min_run_m <= dist[1] - dist[0] <= self.max_run_m:
+            edges, nosing_levels = edges[:1], nosing_levels[:1]
+        for i in range(2, len(edges)):
             if abs((dist[i] - dist[i - 1]) - (dist[1] - dist[0])) > 0.35 * (dist[1] - dist[0]):
                 edges, nosing_levels = edges[:i], nosing_levels[:i]
                 break
