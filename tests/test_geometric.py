@@ -205,3 +205,10 @@ def test_cloud_behind_the_camera_is_none():
     points[:, 2] = -np.abs(points[:, 2]) - 1.0
     report = GeometricDetector().detect(Frame(points_m=points))
     assert report.label == "none" and "points in front" in report.extra["reason"]
+
+
+def test_camera_looking_straight_down_is_none_not_a_crash():
+    gravity = np.array([0.0, 0.0, 1.0])  # optical axis along gravity
+    depth = np.full(CAM.shape, 1.2, np.float32)
+    report = GeometricDetector().detect(Frame(depth_m=depth, intrinsics=CAM, gravity=gravity))
+    assert report.label == "none" and "straight up or down" in report.extra["reason"]

@@ -177,6 +177,9 @@ class GeometricDetector:
             gravity_source = "estimated"
             if up is None:
                 return none("no surface that could be the floor (gravity not found)")
+        if abs(up[2]) > np.cos(np.radians(2.0)) * np.linalg.norm(up):
+            return none("the camera looks straight up or down: the floor frame's forward "
+                        "axis (the optical axis on the floor) is undefined")
         rotation = floor_from_camera_rotation(-up)
         raw = cam @ rotation.T.astype(np.float32)
         pts = smooth_along_rows(raw, self.smooth_px)
