@@ -255,10 +255,9 @@ class GeometricDetector:
         (h, w) level index or -1, tilt in degrees)."""
         # Heights from the unsmoothed points: averaging along a row that crosses an oblique
         # edge would make false levels half-way between two treads.
-        idx = np.flatnonzero(flat & np.isfinite(raw[..., 2]))
+        with np.errstate(invalid="ignore"):
+            idx = np.flatnonzero(flat & (np.abs(raw[..., 2]) < 2.6))  # NaN compares False
         p = raw.reshape(-1, 3)[idx]
-        keep = np.abs(p[:, 2]) < 2.6
-        idx, p = idx[keep], p[keep]
         if len(idx) < self.min_level_points:
             return [], None, 0.0
         min_count = max(self.min_level_points, 0.002 * len(idx))
@@ -741,12 +740,12 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
 def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False
                 ) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Parallel lines through 2-D point groups with outliers: a Hough search over the
-    normal direction (1 deg steps within +-80 deg of forward) for the direction along which
+    normal direction (2 deg steps within +-80 deg of forward) for the direction along which
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
     foot at floor height). Returns (unit normal, inlier mask per group) or None."""
-    angles = np.radians(np.arange(-80.0, 80.5, 1.0))
+    angles = np.radians(np.arange(-80.0, 80.5, 2.0))
     normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     score = np.zeros(len(angles))
     half = 0.5 * window_m
