@@ -110,7 +110,7 @@ class GeometricDetector:
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
-                 step_rule_range_m=(0.38, 0.90),
+                 step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
@@ -133,6 +133,7 @@ class GeometricDetector:
         self.max_distance_m = max_distance_m
         self.search_run_min_rise_m = search_run_min_rise_m
         self.step_rule_range_m = tuple(step_rule_range_m)
+        self.min_extension_points = min_extension_points
         self.camera_height_range_m = tuple(camera_height_range_m)
 
     # ------------------------------------------------------------------ the pipeline
@@ -552,7 +553,7 @@ class GeometricDetector:
             else:
                 box = np.abs(zb - level) < max(0.03, 0.25 * rise)
             count = int(box.sum())
-            if count < 8:
+            if count < self.min_extension_points:
                 break
             found = float(np.median(sb[box])) if up else float(np.percentile(sb[box], 95))
             lateral = (float(np.percentile(tb[box], 2)), float(np.percentile(tb[box], 98)))
