@@ -34,12 +34,14 @@ floor is found):
    against the step index, with standard errors from the residuals and per-level scatter.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
    (``step_rule_range_m``: building codes ask 0.55-0.70 m; the range covers every riser
-   0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs); a single edge counts only as a hazard of at least
-   ``single_step_min_rise_m``, above kerb height (the simulator's truth uses the same rule
-   at 0.12 m), at least ``single_step_min_width_m`` wide (a step across a way, not a box on
-   a table), seen in ``single_step_min_points`` columns, at most 0.23 m high, facing the
-   camera within 45 deg and within ``single_step_max_distance_m`` (ascending, descending;
-   farther, one edge alone is too often a shadow or a stripe). Flights crossing the view at more than ``max_heading_deg``
+   0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs). A
+   single edge counts only as a hazard of at least ``single_step_min_rise_m``, above kerb
+   height (the simulator's truth uses the same rule at 0.12 m), at least
+   ``single_step_min_width_m`` wide (a step across a way, not a box on a table), seen in
+   ``single_step_min_points`` columns, at most ``single_step_max_rise_m`` high, facing the
+   camera within ``single_step_max_heading_deg`` and within ``single_step_max_distance_m``
+   (ascending, descending; farther, one edge alone is too often a shadow or a stripe).
+   Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
 
 Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
@@ -86,11 +88,11 @@ class Level:
 @dataclass
 class Edge:
     """One step edge of the flight, in the floor frame: ``distance_m`` along the travel
-    direction, its standard error, the signed ``rise_m`` and the lateral extent seen."""
+    direction, its standard error, the lateral extent seen and how many points show it
+    (0: placed from the other edges). Rises come from the levels, not from edges."""
 
     distance_m: float
     distance_se_m: float
-    rise_m: float
     lateral_m: tuple[float, float]
     points: int
 
@@ -107,6 +109,7 @@ class GeometricDetector:
                  min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.24,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
+                 single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
@@ -127,6 +130,8 @@ class GeometricDetector:
         self.max_run_m = max_run_m
         self.single_step_min_rise_m = single_step_min_rise_m
         self.single_step_min_width_m = single_step_min_width_m
+        self.single_step_max_rise_m = single_step_max_rise_m
+        self.single_step_max_heading_deg = single_step_max_heading_deg
         self.single_step_max_distance_m = tuple(single_step_max_distance_m)
         self.single_step_min_points = single_step_min_points
         self.max_heading_deg = max_heading_deg
@@ -141,10 +146,13 @@ class GeometricDetector:
         t_start = time.perf_counter()
         timing: dict[str, float] = {}
 
-        def lap(stage: str, since: list[float] = [t_start]) -> None:  # noqa: B006
+        since = t_start
+
+        def lap(stage: str) -> None:
+            nonlocal since
             now = time.perf_counter()
-            timing[stage] = (now - since[0]) * 1e3
-            since[0] = now
+            timing[stage] = (now - since) * 1e3
+            since = now
 
         def none(reason: str, camera_height=None) -> StairReport:
             timing["total"] = (time.perf_counter() - t_start) * 1e3
@@ -193,10 +201,9 @@ class GeometricDetector:
         with np.errstate(invalid="ignore", divide="ignore"):
             sigma_h = (z_cam ** 2 * (STEREO_SUBPIXEL_PX / (intrinsics.fx * STEREO_BASELINE_M))
                        * np.abs(pts[..., 2]) / np.sqrt(np.einsum("...i,...i", pts, pts)))
-            finite = np.isfinite(pts[..., 2])
-            flat = finite & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
+            flat = valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
                              + self.flat_noise_sigmas * sigma_h)
-            vertical = finite & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
+            vertical = valid & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
         lap("surfaces")
 
         levels, level_of, tilt = self._levels(pts, flat, raw)
@@ -209,38 +216,39 @@ class GeometricDetector:
         lap("levels")
 
         transitions = _column_transitions(level_of)
+        # counts[i, j]: image columns where level i runs into level j.
+        counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
+        np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
         models = []
         for direction in ("up", "down"):
-            start = self._lowest_start(levels, transitions, floor) if direction == "up" \
-                else floor
-            chain = self._chain(levels, transitions, start, direction)
+            start = self._lowest_start(levels, counts, floor) if direction == "up" else floor
+            chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
                 models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
                                            direction))
+        jumps = _occluding_jumps(pts)
+        models.append(self._nosing_flight(pts, raw, jumps, levels, floor, "nosings"))
+        models = [m for m in models if m is not None]
+        lap("edges")
+        outcomes = [self._report(m, camera_height, frame) for m in models]
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
         # found more often but pulled down on oblique nosings: the averaged ones only
         # where the raw ones make no plausible flight.
-        jumps = _occluding_jumps(pts)
-        nosings = self._nosing_flight(pts, raw, jumps, levels, floor, "nosings")
-        if nosings is None or isinstance(self._report(nosings, camera_height, frame), str):
-            nosings = self._nosing_flight(pts, pts, jumps, levels, floor, "nosings-averaged")
-        models.append(nosings)
-        models = [m for m in models if m is not None]
-        lap("edges")
-        if not models:
-            return none("no step edges", camera_height)
-        # Of the hypotheses that make a plausible flight, the one with most steps.
-        outcomes = [self._report(m, camera_height, frame) for m in models]
-        reports = [r for r in outcomes if isinstance(r, StairReport)]
+        if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
+                   for r in outcomes):
+            averaged = self._nosing_flight(pts, pts, jumps, levels, floor, "nosings-averaged")
+            if averaged is not None:
+                outcomes.append(self._report(averaged, camera_height, frame))
         lap("model")
+        if not outcomes:
+            return none("no step edges", camera_height)
+        reports = [r for r in outcomes if isinstance(r, StairReport)]
         if not reports:
             return none("no plausible flight: " + "; ".join(outcomes), camera_height)
         # Descending flights are judged by their nosings where those work (levels of
-        # descending treads are slivers, easily doubled by a false level between them),
-        # the exact nosing points before the averaged ones; otherwise most steps wins.
-        preference = {"nosings": 2, "nosings-averaged": 1, "levels": 0}
-        report = max(reports, key=lambda r: (preference[r.extra["hypothesis"]]
-                                             if r.label == "down" else 0,
+        # descending treads are slivers, easily doubled by a false level between them);
+        # otherwise most steps wins.
+        report = max(reports, key=lambda r: (r.label == "down" and r.extra["hypothesis"] != "levels",
                                              r.stairs.num_steps, -reports.index(r)))
         timing["total"] = (time.perf_counter() - t_start) * 1e3
         report.timing_ms = timing
@@ -304,13 +312,12 @@ class GeometricDetector:
         votes = np.bincount(lab[first_row[cols], cols], minlength=len(levels))
         return int(np.argmax(votes))
 
-    def _lowest_start(self, levels: list[Level], transitions: np.ndarray, floor: int) -> int:
+    def _lowest_start(self, levels: list[Level], counts: np.ndarray, floor: int) -> int:
         """Where an ascending flight starts: close to the first step, the first tread can
         fill the bottom of the image and pass for the floor. A level one step-like rise
         lower, within camera-height range, that runs into it in at least
-        ``min_edge_points`` image columns is the real floor (repeated while one exists)."""
-        counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
-        np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
+        ``min_edge_points`` image columns (``counts``, level by level) is the real floor
+        (repeated while one exists)."""
         lo, hi = self.camera_height_range_m
         start = floor
         while True:
@@ -322,13 +329,12 @@ class GeometricDetector:
                 return start
             start = max(below, key=lambda j: counts[j, start])
 
-    def _chain(self, levels: list[Level], transitions: np.ndarray, floor: int,
+    def _chain(self, levels: list[Level], counts: np.ndarray, floor: int,
                direction: str) -> list[tuple[int, int]]:
         """The stairs graph from the floor: ``(level index, step number k)`` pairs (the
         floor is k = 0) of the regular rise that explains most levels, each step scored by
-        the column transitions into it from the step before (:func:`_regular_chain`)."""
-        counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
-        np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
+        the image columns (``counts``) that run into it from the step before
+        (:func:`_regular_chain`)."""
         heights = np.array([lev.height_m for lev in levels])
         return _regular_chain(heights, np.array([lev.count for lev in levels]), floor,
                               1 if direction == "up" else -1, self.min_rise_m,
@@ -391,17 +397,16 @@ class GeometricDetector:
             # (the first point of the farther one up to one row after it, its row step
             # negative): half a row's advance along the travel direction, on average.
             s_edge = s + 0.25 * np.sign(step[:, 0] + step[:, 1]) * np.abs(step @ travel)
-            lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
+            lateral = _lateral_range(t)
             if lateral[1] - lateral[0] < 0.1:
                 continue
-            distance = float(np.median(s_edge))
-            se = 1.25 * float(np.std(s_edge)) / np.sqrt(len(s_edge))
+            distance, se = _median_se(s_edge)
             if direction == "up" and number in height_of:
                 foot = _riser_distance(pts, vertical, travel, side, distance, lateral,
                                        height_of[number - 1], height_of[number])
                 if foot is not None:
                     distance, se = foot
-            found[number] = Edge(distance, se, 0.0, lateral, len(s))
+            found[number] = Edge(distance, se, lateral, len(s))
         if not found:
             return None
         if 1 not in found and len(found) < 2:
@@ -446,19 +451,18 @@ class GeometricDetector:
         if travel @ groups[0].mean(axis=0) < 0:
             travel = -travel
         side = np.array([-travel[1], travel[0]])
-        edges, nosing_levels = [], []
+        # Nosing k + 1 lies on level k (the floor is level 0, the one the camera is on).
+        edges, nosing_levels = [], [levels[floor]]
         for k, (g, keep) in zip(chain, zip(groups, inliers)):
             if keep.sum() < self.min_edge_points:
                 break
-            s, t = g[keep] @ travel, g[keep] @ side
-            lateral = (float(np.percentile(t, 2)), float(np.percentile(t, 98)))
+            lateral = _lateral_range(g[keep] @ side)
             if lateral[1] - lateral[0] < 0.1:
                 break
-            z = p[lab == k, 2][keep]
-            nosing_levels.append(Level(float(np.median(z)), 1.25 * float(z.std()) /
-                                       np.sqrt(len(z)), len(z)))
-            edges.append(Edge(float(np.median(s)), 1.25 * float(s.std()) / np.sqrt(len(s)),
-                              0.0, lateral, len(s)))
+            if k > 0:
+                z = p[lab == k, 2][keep]
+                nosing_levels.append(Level(*_median_se(z), len(z)))
+            edges.append(Edge(*_median_se(g[keep] @ travel), lateral, int(keep.sum())))
         if not edges:
             return None
         # Keep the regular part of the flight: a plausible first run (flying pixels just
@@ -470,7 +474,6 @@ class GeometricDetector:
             if abs((dist[i] - dist[i - 1]) - (dist[1] - dist[0])) > 0.35 * (dist[1] - dist[0]):
                 edges, nosing_levels = edges[:i], nosing_levels[:i]
                 break
-        nosing_levels[0] = levels[floor]
         if len(edges) == 1:
             # One nosing: its rise is the drop its jumps land on, where they agree on one
             # within a step's range (landings far beyond scatter with noise and tilt);
@@ -483,8 +486,8 @@ class GeometricDetector:
                      if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
             if np.isfinite(rise) and near.sum() >= self.min_edge_points:
                 # Landings beyond are few and far: at least 1.5 cm of honest uncertainty.
-                nosing_levels.append(Level(floor_z - rise, max(0.015, 1.25 * float(
-                    drop[near].std()) / np.sqrt(near.sum())), int(near.sum())))
+                nosing_levels.append(Level(floor_z - rise, max(0.015, _median_se(drop[near])[1]),
+                                           int(near.sum())))
             elif below:
                 nosing_levels.append(max(below, key=lambda lev: lev.count))
             else:
@@ -501,8 +504,13 @@ class GeometricDetector:
         ascending edge from the riser band that best fits one."""
         edges: list[Edge] = model["edges"]
         up = model["direction"] == "up"
-        if len(edges) < 2 and not up:
+        heights = [lev.height_m for lev in model["levels"]]
+        ks = model["level_k"]
+        if (len(edges) < 2 and not up) or ks[-1] == 0:
             return model
+        rise = abs(heights[-1] - heights[0]) / ks[-1]
+        if len(edges) < 2 and rise < self.search_run_min_rise_m:
+            return model  # a kerb-high edge is not followed on guesswork
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
         p = pts[np.isfinite(pts[..., 2])]
@@ -515,11 +523,6 @@ class GeometricDetector:
         s = p[:, :2] @ travel.astype(np.float32)
         order = np.argsort(s)
         s, t, z = s[order], t[order], p[order, 2]
-        heights = [lev.height_m for lev in model["levels"]]
-        ks = model["level_k"]
-        if ks[-1] == 0:
-            return model
-        rise = abs(heights[-1] - heights[0]) / ks[-1]
         level = heights[0] + (rise if up else -rise) * len(edges)
         if len(edges) >= 2:
             run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
@@ -527,13 +530,11 @@ class GeometricDetector:
             # One edge: the run whose riser band (one rise up, one run on) holds most
             # points, within building norms; far flights often show a single level.
             last = edges[0].distance_m
-            if rise < self.search_run_min_rise_m:
-                return model  # a kerb-high edge is not followed on guesswork
             runs = np.arange(self.min_run_m + 0.05, self.max_run_m - 0.1 + 1e-9, 0.01)
             riser = (z > level + 0.2 * rise) & (z < level + 0.8 * rise)
             sr = s[riser]
             counts = [np.count_nonzero(np.abs(sr - (last + r)) < 0.15 * r) for r in runs]
-            if max(counts) < 8:
+            if max(counts) < self.min_extension_points:
                 return model
             run = float(runs[int(np.argmax(counts))])
         extended = list(edges)
@@ -555,12 +556,12 @@ class GeometricDetector:
             count = int(box.sum())
             if count < self.min_extension_points:
                 break
-            found = float(np.median(sb[box])) if up else float(np.percentile(sb[box], 95))
-            lateral = (float(np.percentile(tb[box], 2)), float(np.percentile(tb[box], 98)))
+            median, se = _median_se(sb[box])
+            found = median if up else float(np.percentile(sb[box], 95))
+            lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
                 break
-            se = 1.25 * float(np.std(sb[box])) / np.sqrt(count)
-            extended.append(Edge(found, se, rise if up else -rise, lateral, count))
+            extended.append(Edge(found, se, lateral, count))
             level += rise if up else -rise
         return {**model, "edges": extended}
 
@@ -632,8 +633,9 @@ class GeometricDetector:
             return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
         if abs(heading) > self.max_heading_deg:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
-        if n == 1 and (rise < self.single_step_min_rise_m or rise > 0.23
-                       or widths[0] < self.single_step_min_width_m or abs(heading) > 45.0
+        if n == 1 and (not self.single_step_min_rise_m <= rise <= self.single_step_max_rise_m
+                       or widths[0] < self.single_step_min_width_m
+                       or abs(heading) > self.single_step_max_heading_deg
                        or edges[0].points < self.single_step_min_points
                        or edges[0].distance_m > self.single_step_max_distance_m[
                            0 if direction == "up" else 1]):
@@ -671,8 +673,7 @@ def _histogram_peaks(z: np.ndarray, bin_m: float, sigma_bins: float, min_count: 
     kernel /= kernel.sum()
     smooth = np.convolve(counts, kernel, mode="same")
     padded = np.concatenate([[-1.0], smooth, [-1.0]])
-    is_peak = (smooth >= padded[:-2]) & (smooth > padded[2:]) & (smooth * kernel.sum()
-                                                                   * (2 * radius + 1) > 0)
+    is_peak = (smooth >= padded[:-2]) & (smooth > padded[2:]) & (smooth > 0)
     idx = np.flatnonzero(is_peak)
     # Peak mass: the count within +-2 bins, so that a sharp level of few points counts.
     mass = np.array([counts[max(0, i - 2):i + 3].sum() for i in idx])
@@ -930,7 +931,7 @@ def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
         dist = np.array([found[int(j)].distance_m for j in numbers])
         slope, intercept = np.polyfit(numbers, dist, 1)
         near = found[min(found, key=lambda j: abs(j - i))]
-        out.append(Edge(float(intercept + slope * i), 2.0 * near.distance_se_m + 0.01, 0.0,
+        out.append(Edge(float(intercept + slope * i), 2.0 * near.distance_se_m + 0.01,
                         near.lateral_m, 0))
     return out
 
@@ -950,8 +951,18 @@ def _riser_distance(pts, vertical, travel, side, distance, lateral, lo_h, hi_h):
     near = (np.abs(s - distance) < 0.12) & (t >= lateral[0]) & (t <= lateral[1])
     if near.sum() < 8:
         return None
-    s = s[near]
-    return float(np.median(s)), 1.25 * float(np.std(s)) / np.sqrt(len(s))
+    return _median_se(s[near])
+
+
+def _median_se(x: np.ndarray) -> tuple[float, float]:
+    """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
+    sensor noise correlated along image rows)."""
+    return float(np.median(x)), 1.25 * float(np.std(x)) / np.sqrt(len(x))
+
+
+def _lateral_range(t: np.ndarray) -> tuple[float, float]:
+    """The lateral extent (m) of an edge's points ``t``: 2nd to 98th percentile."""
+    return float(np.percentile(t, 2)), float(np.percentile(t, 98))
 
 
 def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray) -> tuple[float, float]:
