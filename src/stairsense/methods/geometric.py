@@ -68,11 +68,10 @@ from stairsense.geometry.organized import (
     row_differences,
     smooth_along_rows,
 )
+from stairsense.geometry.stereo import stereo_depth_sigma_m
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
 LEVEL_BIN_M = 0.01
-# D435 depth noise model (see stairsense.sim.sensor): subpixel RMS and baseline.
-STEREO_SUBPIXEL_PX, STEREO_BASELINE_M = 0.08, 0.050
 
 
 @dataclass
@@ -195,11 +194,10 @@ class GeometricDetector:
         diff = row_differences(pts, 1)
         d_xy = np.hypot(diff[..., 0], diff[..., 1])
         d_z = np.abs(diff[..., 2])
-        # Height noise of a row difference: the sensor's z-depth noise (D435 model:
-        # z^2 * 0.08 px / (f B)), scaled by the ray's vertical share.
-        z_cam = cam[..., 2]
+        # Height noise of a row difference: the sensor's z-depth noise (D435 model),
+        # scaled by the ray's vertical share.
         with np.errstate(invalid="ignore", divide="ignore"):
-            sigma_h = (z_cam ** 2 * (STEREO_SUBPIXEL_PX / (intrinsics.fx * STEREO_BASELINE_M))
+            sigma_h = (stereo_depth_sigma_m(cam[..., 2], intrinsics.fx)
                        * np.abs(pts[..., 2]) / np.sqrt(np.einsum("...i,...i", pts, pts)))
             flat = valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
                              + self.flat_noise_sigmas * sigma_h)

@@ -34,6 +34,11 @@ import cv2
 import numpy as np
 from scipy.special import ndtr
 
+from stairsense.geometry.stereo import (
+    D435_BASELINE_M,
+    D435_SUBPIXEL_RMS_PX,
+    stereo_depth_sigma_m,
+)
 from stairsense.sim._kernels import d435_pixels
 from stairsense.types import CameraIntrinsics
 
@@ -92,8 +97,8 @@ class IdealSensor:
 class D435Sensor:
     """Intel RealSense D435-class active stereo; see the module docstring for the sources."""
 
-    baseline_m: float = 0.050
-    subpixel_rms_px: float = 0.08
+    baseline_m: float = D435_BASELINE_M
+    subpixel_rms_px: float = D435_SUBPIXEL_RMS_PX
     correlated_fraction: float = 0.7
     correlation_sigma_px: float = 1.5
     warp_rms_px: float = 0.04
@@ -114,7 +119,7 @@ class D435Sensor:
 
     def sigma_z(self, z_m, fx_px: float):
         """Model RMS depth noise (m) at depth ``z_m`` for focal length ``fx_px``."""
-        return np.asarray(z_m) ** 2 * self.subpixel_rms_px / (fx_px * self.baseline_m)
+        return stereo_depth_sigma_m(z_m, fx_px, self.baseline_m, self.subpixel_rms_px)
 
     def min_z_m(self, fx_px: float) -> float:
         return fx_px * self.baseline_m / self.max_disparity_px
