@@ -6,13 +6,19 @@ from stairsense.geometry.frames import (
     gravity_from_rotation,
     rotation_from_pitch_roll,
 )
-from stairsense.geometry.pointcloud import depth_to_points, pixel_rays, project_points
+from stairsense.geometry.pointcloud import (
+    depth_to_points,
+    normalized_coordinates,
+    pixel_rays,
+    project_points,
+)
 
 __all__ = [
     "camera_to_floor",
     "depth_to_points",
     "floor_from_camera_rotation",
     "gravity_from_rotation",
+    "normalized_coordinates",
     "pixel_rays",
     "project_points",
     "rotation_from_pitch_roll",

@@ -9,6 +9,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from stairsense.geometry.pointcloud import normalized_coordinates
 from stairsense.types import CameraIntrinsics
 
 
@@ -25,10 +26,7 @@ def grid_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics, row_step: int
     ``col_step``-th column of the (H, W) z-depth (NaN or 0: invalid)."""
     z = np.asarray(depth_m, dtype=np.float32)[::row_step, ::col_step]
     z = np.where(z > 0, z, np.float32(np.nan))
-    u = (np.arange(0, intrinsics.width, col_step, dtype=np.float32) - np.float32(intrinsics.cx)
-         ) / np.float32(intrinsics.fx)
-    v = (np.arange(0, intrinsics.height, row_step, dtype=np.float32) - np.float32(intrinsics.cy)
-         ) / np.float32(intrinsics.fy)
+    u, v = normalized_coordinates(intrinsics, row_step, col_step)
     out = np.empty(z.shape + (3,), dtype=np.float32)
     out[..., 0] = u[None, :] * z
     out[..., 1] = v[:, None] * z

@@ -7,13 +7,22 @@ import numpy as np
 from stairsense.types import CameraIntrinsics
 
 
+def normalized_coordinates(intrinsics: CameraIntrinsics, row_step: int = 1,
+                           col_step: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Float32 ``x = (u - cx) / fx`` of every ``col_step``-th column and ``y = (v - cy) / fy``
+    of every ``row_step``-th row (pixel centres at integer u, v): (W',) and (H',)."""
+    u = np.arange(0, intrinsics.width, col_step, dtype=np.float32)
+    v = np.arange(0, intrinsics.height, row_step, dtype=np.float32)
+    return ((u - np.float32(intrinsics.cx)) / np.float32(intrinsics.fx),
+            (v - np.float32(intrinsics.cy)) / np.float32(intrinsics.fy))
+
+
 def pixel_rays(intrinsics: CameraIntrinsics) -> np.ndarray:
     """(H, W, 3) float32 rays ``((u - cx) / fx, (v - cy) / fy, 1)`` through pixel centres.
 
     Multiplying by a z-depth image gives camera-frame points (x right, y down, z forward).
     """
-    u = (np.arange(intrinsics.width, dtype=np.float32) - intrinsics.cx) / intrinsics.fx
-    v = (np.arange(intrinsics.height, dtype=np.float32) - intrinsics.cy) / intrinsics.fy
+    u, v = normalized_coordinates(intrinsics)
     rays = np.empty((intrinsics.height, intrinsics.width, 3), dtype=np.float32)
     rays[..., 0] = u[None, :]
     rays[..., 1] = v[:, None]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stairsense.geometry import rotation_from_pitch_roll
+from stairsense.geometry import normalized_coordinates, rotation_from_pitch_roll
 from stairsense.sim._kernels import shade_pixels, world_rays
 from stairsense.sim.materials import TEXTURE_SIZE
 from stairsense.sim.mesh import rotation_z, triangle_normals
@@ -126,8 +126,7 @@ class Renderer:
         origin = np.asarray(pose.position_m, dtype=np.float32)
         rays = np.empty((h * w, 6), dtype=np.float32)
         inv_len = np.empty(h * w, dtype=np.float32)
-        x = (np.arange(w, dtype=np.float32) - np.float32(intrinsics.cx)) / np.float32(intrinsics.fx)
-        y = (np.arange(h, dtype=np.float32) - np.float32(intrinsics.cy)) / np.float32(intrinsics.fy)
+        x, y = normalized_coordinates(intrinsics)
         world_rays(pose.world_from_camera().astype(np.float32), origin, x, y, rays, inv_len)
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
