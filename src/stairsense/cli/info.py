@@ -27,12 +27,12 @@ from stairsense.io import (
     read_point_cloud,
 )
 from stairsense.io._files import read_image, read_json
+from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, TRUTH_SUFFIX, read_truth
 from stairsense.io.frames import MAX_FIT_RMS_PX
-from stairsense.types import CameraIntrinsics, StairReport
+from stairsense.types import CameraIntrinsics
 
 NAME = "info"
 HELP = "describe depth images, cameras, point clouds, truth files and data sets"
-MANIFEST = "dataset.json"  # the simulator's data set manifest (stairsense.sim.dataset)
 COLOR_NAME_SUFFIXES = (".color.png", ".color.jpg", ".color.jpeg")
 
 
@@ -145,8 +145,7 @@ def describe_cloud(path: Path) -> list[str]:
 
 
 def describe_truth(path: Path) -> list[str]:
-    data = read_json(path)
-    report = StairReport.from_dict(data, path)
+    report = read_truth(path)
     lines = [f"truth report (method {report.method})", f"label: {report.label}"]
     s = report.stairs
     if s is not None:
@@ -178,7 +177,7 @@ def describe_dataset(path: Path) -> list[str]:
         raise InputError(f"not a simulator data set manifest (needs {', '.join(needed)})",
                          manifest_path)
     stems = manifest["stems"]
-    complete = sum((folder / f"{stem}.depth.png").is_file() for stem in stems)
+    complete = sum((folder / f"{stem}{DEPTH_SUFFIX}").is_file() for stem in stems)
 
     def counts(d: dict) -> str:
         ordered = sorted(d.items(), key=lambda kv: (-kv[1], kv[0]))
@@ -208,7 +207,7 @@ def describe(path: Path) -> list[str]:
         raise InputError("no such file or folder", path)
     if path.is_dir() or name == MANIFEST:
         return describe_dataset(path)
-    if name.endswith(".truth.json"):
+    if name.endswith(TRUTH_SUFFIX):
         return describe_truth(path)
     if name.endswith(".json"):
         return describe_camera(path)

@@ -12,6 +12,7 @@ import argparse
 from pathlib import Path
 
 from stairsense.errors import InputError
+from stairsense.io.dataset_files import MANIFEST
 
 NAME = "sim"
 HELP = "render a synthetic stair data set with ground truth"
@@ -75,7 +76,7 @@ def summary(manifest: dict, out: Path) -> str:
     lines += _table("family", manifest["families"], n)
     lines.append("files per frame: <stem>.depth.png .color.png .camera.json .truth.json "
                  ".labels.png")
-    lines.append(f"manifest: {out / 'dataset.json'}")
+    lines.append(f"manifest: {out / MANIFEST}")
     return "\n".join(lines)
 
 

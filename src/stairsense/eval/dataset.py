@@ -14,12 +14,8 @@ from pathlib import Path
 
 from stairsense.errors import InputError
 from stairsense.io import load_frame
-from stairsense.io._files import read_json
+from stairsense.io.dataset_files import DEPTH_SUFFIXES, MANIFEST, TRUTH_SUFFIX, read_truth
 from stairsense.types import Frame, StairReport
-
-TRUTH_SUFFIX = ".truth.json"
-DEPTH_SUFFIXES = (".depth.png", ".depth.npy")
-MANIFEST = "dataset.json"  # a simulator data set's manifest; its folder is the data set
 
 
 @dataclass(frozen=True)
@@ -54,11 +50,6 @@ def find_samples(folder, limit: int | None = None) -> list[Sample]:
         raise InputError(f"folder holds no *{TRUTH_SUFFIX} files; not an evaluation data set",
                          folder)
     return [Sample(_depth_beside(p), p) for p in truth_paths[:limit]]
-
-
-def read_truth(path) -> StairReport:
-    """The true report of a ``<stem>.truth.json`` file."""
-    return StairReport.from_dict(read_json(path), path)
 
 
 def load_sample(sample: Sample, index: int) -> tuple[Frame, StairReport]:

@@ -10,22 +10,21 @@ import cv2
 from tqdm import tqdm
 
 from stairsense.io import write_camera, write_color, write_depth_png
+from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, TRUTH_SUFFIX
 from stairsense.sim.generate import PRESETS, SimFrame, iter_frames
-
-MANIFEST = "dataset.json"
 
 
 def write_sim_frame(out_dir: Path, stem: str, sim: SimFrame) -> None:
     """``<stem>.depth.png``, ``.color.png``, ``.camera.json``, ``.truth.json``, ``.labels.png``."""
     frame = sim.frame
-    write_depth_png(out_dir / f"{stem}.depth.png", frame.depth_m, frame.intrinsics.depth_scale)
+    write_depth_png(out_dir / f"{stem}{DEPTH_SUFFIX}", frame.depth_m, frame.intrinsics.depth_scale)
     write_color(out_dir / f"{stem}.color.png", frame.color)
     write_camera(out_dir / f"{stem}.camera.json", frame.intrinsics)
     cv2.imwrite(str(out_dir / f"{stem}.labels.png"), sim.labels,
                 (cv2.IMWRITE_PNG_COMPRESSION, 1))
     truth = sim.truth.to_dict()
-    truth["source"] = f"{stem}.depth.png"
-    (out_dir / f"{stem}.truth.json").write_text(json.dumps(truth, indent=1) + "\n")
+    truth["source"] = f"{stem}{DEPTH_SUFFIX}"
+    (out_dir / f"{stem}{TRUTH_SUFFIX}").write_text(json.dumps(truth, indent=1) + "\n")
 
 
 def write_dataset(out_dir, n: int, seed: int, preset: str = "mixed", camera: str | None = None,
