@@ -218,12 +218,13 @@ class GeometricDetector:
         counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
         np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
         models = []
+        valid_pts = pts[valid]  # (N, 3), for following flights beyond their levels
         for direction in ("up", "down"):
             start = self._lowest_start(levels, counts, floor) if direction == "up" else floor
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
-                models.append(self._flight(pts, diff, transitions, vertical, levels, chain,
-                                           direction))
+                models.append(self._flight(pts, valid_pts, diff, transitions, vertical,
+                                           levels, chain, direction))
         jumps = _occluding_jumps(pts)
         models.append(self._nosing_flight(pts, raw, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
@@ -339,10 +340,11 @@ class GeometricDetector:
                               self.max_rise_m, lambda i, j: counts[i, j],
                               self.min_edge_points)
 
-    def _flight(self, pts, diff, pairs, vertical, levels, chain, direction):
+    def _flight(self, pts, valid_pts, diff, pairs, vertical, levels, chain, direction):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
         transitions), their shared direction and distances; an edge hidden by a missing
-        level is filled in one run on; None without a well-supported edge."""
+        level is filled in one run on; None without a well-supported edge. ``pts`` is the
+        (h, w, 3) grid, ``valid_pts`` its valid points (N, 3)."""
         groups = []
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
@@ -375,6 +377,7 @@ class GeometricDetector:
             travel = -travel
         side = np.array([-travel[1], travel[0]])
         height_of = {k: levels[j].height_m for j, k in chain}
+        vertical_pts = pts[vertical] if direction == "up" else None
         found: dict[int, Edge] = {}
         for (number, xy, step), keep in zip(groups, inliers):
             if found:
@@ -400,7 +403,7 @@ class GeometricDetector:
                 continue
             distance, se = _median_se(s_edge)
             if direction == "up" and number in height_of:
-                foot = _riser_distance(pts, vertical, travel, side, distance, lateral,
+                foot = _riser_distance(vertical_pts, travel, side, distance, lateral,
                                        height_of[number - 1], height_of[number])
                 if foot is not None:
                     distance, se = foot
@@ -416,7 +419,7 @@ class GeometricDetector:
         model = {"hypothesis": "levels", "direction": direction, "travel": travel,
                  "edges": edges, "levels": [levels[j] for j, _ in kept],
                  "level_k": [k for _, k in kept]}
-        return self._extend(pts, model)
+        return self._extend(valid_pts, model)
 
     def _nosing_flight(self, pts: np.ndarray, grid: np.ndarray, jumps, levels: list[Level],
                        floor: int, hypothesis: str) -> dict | None:
@@ -493,13 +496,14 @@ class GeometricDetector:
         return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
-    def _extend(self, pts: np.ndarray, model: dict) -> dict:
+    def _extend(self, valid_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
         show risers only); descending, the visible strip of the last tread, whose far
         end is the next nosing. The run comes from the edges found, or for a single
-        ascending edge from the riser band that best fits one."""
+        ascending edge from the riser band that best fits one. ``valid_pts``: (N, 3) the
+        frame's valid floor-frame points."""
         edges: list[Edge] = model["edges"]
         up = model["direction"] == "up"
         heights = [lev.height_m for lev in model["levels"]]
@@ -511,7 +515,7 @@ class GeometricDetector:
             return model  # a kerb-high edge is not followed on guesswork
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
-        p = pts[np.isfinite(pts[..., 2])]
+        p = valid_pts
         t = p[:, :2] @ side.astype(np.float32)
         # The middle of the flight's width: side walls and railings stay out.
         lat_lo = min(e.lateral_m[0] for e in edges)
@@ -934,14 +938,13 @@ def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
     return out
 
 
-def _riser_distance(pts, vertical, travel, side, distance, lateral, lo_h, hi_h):
+def _riser_distance(vertical_pts, travel, side, distance, lateral, lo_h, hi_h):
     """(distance, standard error) of the riser plane between heights ``lo_h`` and
-    ``hi_h`` near the edge at ``distance``, from vertical points; None if too few."""
+    ``hi_h`` near the edge at ``distance``, from the (N, 3) points on vertical surfaces;
+    None if too few."""
     margin = 0.2 * (hi_h - lo_h)
-    z = pts[..., 2]
-    with np.errstate(invalid="ignore"):
-        sel = vertical & (z > lo_h + margin) & (z < hi_h - margin)
-    p = pts[sel]
+    z = vertical_pts[:, 2]
+    p = vertical_pts[(z > lo_h + margin) & (z < hi_h - margin)]
     if len(p) < 8:
         return None
     s = p[:, :2] @ travel
