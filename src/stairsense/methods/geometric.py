@@ -466,15 +466,11 @@ class GeometricDetector:
             edges.append(Edge(*_median_se(g[keep] @ travel), lateral, int(keep.sum())))
         if not edges:
             return None
-        # Keep the regular part of the flight: a plausible first run (flying pixels just
-        # behind a lone drop-off make a false second nosing), the others within 35 % of it.
-        dist = [e.distance_m for e in edges]
-        if len(dist) > 1 and not 0.5 * self.min_run_m <= dist[1] - dist[0] <= self.max_run_m:
-            edges, nosing_levels = edges[:1], nosing_levels[:1]
-        for i in range(2, len(edges)):
-            if abs((dist[i] - dist[i - 1]) - (dist[1] - dist[0])) > 0.35 * (dist[1] - dist[0]):
-                edges, nosing_levels = edges[:i], nosing_levels[:i]
-                break
+        # Keep the regular part of the flight: plausible runs (flying pixels just behind a
+        # lone drop-off make a false second nosing), each within 35 % of the first.
+        n = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
+                            self.max_run_m, 0.35)
+        edges, nosing_levels = edges[:n], nosing_levels[:n]
         if len(edges) == 1:
             # One nosing: its rise is the drop its jumps land on, where they agree on one
             # within a step's range (landings far beyond scatter with noise and tilt);
@@ -570,13 +566,9 @@ class GeometricDetector:
     def _regular_part(self, model: dict) -> dict:
         """The flight up to its first implausible run (an edge beyond the flight, such as
         the far end of the floor at the bottom, is not a step)."""
-        dist = [e.distance_m for e in model["edges"]]
-        n = len(dist)
-        for i in range(1, len(dist)):
-            if not 0.5 * self.min_run_m <= dist[i] - dist[i - 1] <= self.max_run_m:
-                n = i
-                break
-        if n == len(dist):
+        n = _regular_prefix([e.distance_m for e in model["edges"]], 0.5 * self.min_run_m,
+                            self.max_run_m)
+        if n == len(model["edges"]):
             return model
         keep = [i for i, k in enumerate(model["level_k"]) if k <= n]
         return {**model, "edges": model["edges"][:n],
@@ -907,6 +899,19 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
         if total >= min_support and score > best_score:
             best, best_score = chain, score
     return best
+
+
+def _regular_prefix(distances: list[float], min_run_m: float, max_run_m: float,
+                    rel_tolerance: float | None = None) -> int:
+    """How many edges, from the first, are a regular flight: each run (distance to the
+    edge before) within [min_run_m, max_run_m] and, with ``rel_tolerance``, within that
+    fraction of the first run."""
+    runs = np.diff(distances)
+    for i, run in enumerate(runs):
+        if not min_run_m <= run <= max_run_m or (
+                rel_tolerance is not None and abs(run - runs[0]) > rel_tolerance * runs[0]):
+            return i + 1
+    return len(distances)
 
 
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
