@@ -1,5 +1,6 @@
 """Fixtures shared by the test modules."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,14 @@ def shared_dir() -> Path:
     if not SHARED_DIR.is_dir():
         pytest.skip(f"shared data folder {SHARED_DIR} is absent")
     return SHARED_DIR
+
+
+@pytest.fixture(scope="session")
+def validator(shared_dir):
+    """A validator of SPEC reports (``stair_report.schema.json``)."""
+    jsonschema = pytest.importorskip("jsonschema")
+    schema = json.loads((shared_dir / "spec" / "stair_report.schema.json").read_text())
+    return jsonschema.Draft202012Validator(schema)
 
 
 @pytest.fixture

@@ -3,19 +3,12 @@
 import json
 import shutil
 
-import jsonschema
 import pytest
 
 from stairsense.cli import main
 from stairsense.eval.bench import SINGLE_THREAD_ENV
 from stairsense.geometry import depth_to_points
 from stairsense.io import PointCloud, load_frame, write_point_cloud
-
-
-@pytest.fixture(scope="module")
-def validator(shared_dir):
-    schema = json.loads((shared_dir / "spec" / "stair_report.schema.json").read_text())
-    return jsonschema.Draft202012Validator(schema)
 
 
 def depth_paths(sim_dataset):

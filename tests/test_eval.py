@@ -61,6 +61,9 @@ def test_classification_scores():
     assert c["per_label"]["none"]["precision"] is None  # never predicted
     assert c["per_label"]["none"]["recall"] == 0.0
     assert c["false_alarm_rate"] == 1.0
+    assert c["stairs_accuracy"] == 1.0  # both truth-stairs frames in the right direction
+    flipped = [(none(), PAIRS[0][1]), PAIRS[1], (stairs("up", 0.15, None, 1, 3, 0, 2), PAIRS[1][1])]
+    assert metrics.classification(flipped)["stairs_accuracy"] == pytest.approx(1 / 3)
     assert c["by_family"] == {"floor": {"frames": 1, "accuracy": 0.0},
                               "landing": {"frames": 1, "accuracy": 1.0},
                               "straight": {"frames": 1, "accuracy": 1.0}}

@@ -83,7 +83,9 @@ def accuracy_by(pairs: Sequence[Pair], group_of: Callable[[StairReport], str],
 
 
 def classification(pairs: Sequence[Pair]) -> dict:
-    """3-class scores: accuracy; per label precision, recall and frame counts; the
+    """3-class scores: accuracy; ``stairs_accuracy``, the share of the truth up / down
+    frames labelled in their direction (the up/down accuracy of the papers that classify
+    stairs frames only); per label precision, recall and frame counts; the
     confusion matrix; the false-alarm rate (share of truth-none frames reported as
     stairs); accuracy per scene family and per band of the true first-step distance."""
     confusion = confusion_matrix(pairs)
@@ -95,8 +97,10 @@ def classification(pairs: Sequence[Pair]) -> dict:
                          "predicted_frames": int(matrix[:, i].sum())}
                  for i, label in enumerate(LABELS)}
     none = LABELS.index("none")
+    stairs = [LABELS.index("up"), LABELS.index("down")]
     return {"frames": len(pairs),
             "accuracy": _ratio(hits.sum(), matrix.sum()),
+            "stairs_accuracy": _ratio(hits[stairs].sum(), matrix[stairs].sum()),
             "per_label": per_label,
             "confusion": confusion,
             "false_alarm_rate": _ratio(matrix[none].sum() - matrix[none, none],

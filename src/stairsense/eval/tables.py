@@ -50,7 +50,8 @@ def _error_rows(stats: Mapping, key: str, qualifier: str = "") -> list[tuple[str
 def metric_rows(metrics: Mapping) -> list[tuple[str, str]]:
     """(row name, formatted value) for the scores of one method (``metrics.evaluate``)."""
     c, g = metrics["classification"], metrics["geometry"]
-    rows = [("frames", str(metrics["frames"])), ("accuracy", percent(c["accuracy"]))]
+    rows = [("frames", str(metrics["frames"])), ("accuracy", percent(c["accuracy"])),
+            ("up/down accuracy (truth up or down)", percent(c["stairs_accuracy"]))]
     for label, scores in c["per_label"].items():
         rows += [(f"precision {label}", percent(scores["precision"])),
                  (f"recall {label}", percent(scores["recall"]))]

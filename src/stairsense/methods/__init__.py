@@ -5,8 +5,10 @@ from __future__ import annotations
 
 from stairsense.methods.base import Detector
 from stairsense.methods.geometric import GeometricDetector
+from stairsense.methods.hough_profile import HoughProfileDetector, HoughProfilePaperDetector
 
-METHODS: dict[str, type] = {GeometricDetector.name: GeometricDetector}
+METHODS: dict[str, type] = {cls.name: cls for cls in (GeometricDetector, HoughProfileDetector,
+                                                      HoughProfilePaperDetector)}
 
 
 def get_detector(name: str, **params) -> Detector:
@@ -16,4 +18,5 @@ def get_detector(name: str, **params) -> Detector:
     return METHODS[name](**params)
 
 
-__all__ = ["METHODS", "Detector", "GeometricDetector", "get_detector"]
+__all__ = ["METHODS", "Detector", "GeometricDetector", "HoughProfileDetector",
+           "HoughProfilePaperDetector", "get_detector"]

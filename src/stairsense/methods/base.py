@@ -1,7 +1,8 @@
-"""The one interface every stair detection method implements."""
+"""The one interface every stair detection method implements, and what they share."""
 
 from __future__ import annotations
 
+import time
 from typing import Protocol, runtime_checkable
 
 from stairsense.types import Frame, StairReport
@@ -21,3 +22,34 @@ class Detector(Protocol):
     name: str
 
     def detect(self, frame: Frame) -> StairReport: ...
+
+
+class StageClock:
+    """Wall-clock times of one ``detect`` call, in ms, for ``StairReport.timing_ms``.
+
+    ``lap(stage)`` records the time since the previous lap (or since the clock started);
+    ``finish()`` adds ``total`` and returns the dict.
+    """
+
+    def __init__(self):
+        self.start = self._since = time.perf_counter()
+        self.timing_ms: dict[str, float] = {}
+
+    def lap(self, stage: str) -> None:
+        now = time.perf_counter()
+        self.timing_ms[stage] = (now - self._since) * 1e3
+        self._since = now
+
+    def finish(self) -> dict[str, float]:
+        self.timing_ms["total"] = (time.perf_counter() - self.start) * 1e3
+        return self.timing_ms
+
+
+def none_report(method: str, frame: Frame, reason: str, timing_ms: dict[str, float],
+                confidence: float | None = None, camera_height_m: float | None = None,
+                **extra) -> StairReport:
+    """The ``none`` report of a frame the method could not use, ``reason`` in ``extra``."""
+    return StairReport(label="none", method=method, confidence=confidence,
+                       source=frame.source or None, frame=frame.index,
+                       camera_height_m=camera_height_m, timing_ms=timing_ms,
+                       extra={"reason": reason, **extra})

@@ -53,7 +53,6 @@ Frames the method cannot use (too few valid points, no floor, no plausible fligh
 from __future__ import annotations
 
 import itertools
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +68,7 @@ from stairsense.geometry.organized import (
     smooth_along_rows,
 )
 from stairsense.geometry.stereo import stereo_depth_sigma_m
+from stairsense.methods.base import StageClock, none_report
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
 LEVEL_BIN_M = 0.01
@@ -142,23 +142,12 @@ class GeometricDetector:
 
     # ------------------------------------------------------------------ the pipeline
     def detect(self, frame: Frame) -> StairReport:
-        t_start = time.perf_counter()
-        timing: dict[str, float] = {}
-
-        since = t_start
-
-        def lap(stage: str) -> None:
-            nonlocal since
-            now = time.perf_counter()
-            timing[stage] = (now - since) * 1e3
-            since = now
+        clock = StageClock()
+        lap = clock.lap
 
         def none(reason: str, camera_height=None) -> StairReport:
-            timing["total"] = (time.perf_counter() - t_start) * 1e3
-            return StairReport(label="none", method=self.name, confidence=None,
-                               source=frame.source or None, frame=frame.index,
-                               camera_height_m=camera_height, timing_ms=timing,
-                               extra={"reason": reason})
+            return none_report(self.name, frame, reason, clock.finish(),
+                               camera_height_m=camera_height)
 
         depth, intrinsics = frame.depth_m, frame.intrinsics
         if not frame.is_organized:
@@ -249,8 +238,7 @@ class GeometricDetector:
         # otherwise most steps wins.
         report = max(reports, key=lambda r: (r.label == "down" and r.extra["hypothesis"] != "levels",
                                              r.stairs.num_steps, -reports.index(r)))
-        timing["total"] = (time.perf_counter() - t_start) * 1e3
-        report.timing_ms = timing
+        report.timing_ms = clock.finish()
         report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
                         "hypothesis": report.extra["hypothesis"]}
         return report

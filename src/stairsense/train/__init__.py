@@ -1,0 +1,1 @@
+"""Training the learned methods from labelled data sets (``stairsense sim`` folders)."""
