@@ -101,7 +101,7 @@ main() {
       rm -rf out/demo
       "$VENV/bin/stairsense" sim --out out/demo --n 24 --seed 0
       echo
-      "$VENV/bin/stairsense" eval --data out/demo --method geometric
+      "$VENV/bin/stairsense" eval --data out/demo --methods geometric,hough-profile
       echo
       echo "The frames are in $PWD/out/demo/ (<stem>.depth.png, .color.png, .camera.json,"
       echo ".truth.json, .labels.png per frame; dataset.json lists them). Detect stairs in one:"
