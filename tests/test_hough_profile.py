@@ -323,16 +323,27 @@ def test_train_and_detect_from_the_command_line(tmp_path, stairs_dataset, valida
     assert model.classes == ("up", "down") and set(model.classifiers) == {"gaussian-nb", "mlp"}
 
     depths = sorted(str(p) for p in stairs_dataset.glob("*.depth.png"))[:6]
-    assert main(["detect", "--method", "hough-profile", *depths]) == 0
-    reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    for report in reports:
-        validator.validate(report)
-        assert report["method"] == "hough-profile"
-    assert len(reports) == len(depths)
+    for model in ([], ["--model", str(out)]):
+        assert main(["detect", "--method", "hough-profile", *model, *depths]) == 0
+        reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+        assert len(reports) == len(depths)
+        for report in reports:
+            validator.validate(report)
+            assert report["method"] == "hough-profile"
+            assert report["model"] == ("hp.skops" if model else "hough_profile.skops")
+            if model and "reason" not in report:
+                assert report["label"] in ("up", "down")  # the 2-class model never says none
+
+    assert main(["eval", "--data", str(stairs_dataset), "--methods", "geometric,hough-profile",
+                 "--model", str(out), "--no-progress"]) == 0
+    assert "| up/down accuracy (truth up or down)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, message", [
     (["train", "hough-profile", "--data", "/nonexistent", "--out", "m.skops"], "no such folder"),
+    (["detect", "--method", "geometric", "--model", "m.skops", "x.png"], "take no model file"),
+    (["detect", "--method", "hough-profile", "--model", "/nonexistent.skops", "x.png"],
+     "no such model file"),
     (["train", "hough-profile", "--data", ".", "--out", "m.skops", "--classifiers", "tree"],
      "unknown classifier"),
     (["train"], "METHOD"),

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
+import inspect
+from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -10,10 +14,24 @@ if TYPE_CHECKING:
 DEFAULT_METHOD = "geometric"
 
 
-def build_detector(name: str) -> Detector:
-    """The detector of method ``name`` with its default parameters; ValueError (exit 2)
-    naming the known methods when there is none of that name."""
-    # Imported here: the methods load their models, which other commands never need.
-    from stairsense.methods import get_detector
+def add_model_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--model", type=Path, metavar="FILE",
+                        help="model file for the learned method(s) (from 'stairsense train'; "
+                             "default: the model the package ships)")
 
-    return get_detector(name)
+
+def build_detectors(names: Sequence[str], model: Path | None = None) -> dict[str, Detector]:
+    """The detector of each method name with its default parameters, ``model`` given to
+    every method that takes a model file; ValueError (exit 2) naming the known methods for
+    an unknown name, or when ``model`` is given and none of the methods takes one."""
+    # Imported here: the methods load their models, which other commands never need.
+    from stairsense.methods import METHODS, get_detector
+
+    def takes_model(name: str) -> bool:
+        return name in METHODS and "model_path" in inspect.signature(METHODS[name]).parameters
+
+    if model is not None and not any(takes_model(name) for name in names):
+        raise ValueError(f"--model {model}: method(s) {', '.join(names)} take no model file")
+    return {name: get_detector(name, **({"model_path": model} if model is not None
+                                        and takes_model(name) else {}))
+            for name in names}

@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from stairsense.cli._common import DEFAULT_METHOD, build_detector
+from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.cli.sim import int_at_least
 from stairsense.eval.bench import (
     BENCH_CAMERAS,
@@ -47,6 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="data set folder to time on (default: simulate frames)")
     parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
                         help=f"detection method (default {DEFAULT_METHOD})")
+    add_model_argument(parser)
     parser.add_argument("--n", type=int_at_least(1), metavar="N",
                         help=f"frames simulated per resolution (default {DEFAULT_FRAMES}); "
                              "with --data, time only its first N frames")
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     import cv2
 
     cv2.setNumThreads(1)
-    detector = build_detector(args.method)
+    detector = build_detectors([args.method], args.model)[args.method]
     with tempfile.TemporaryDirectory(prefix="stairsense-bench-") as tmp:
         if args.data is not None:
             frames = load_frames(args.data, args.n)

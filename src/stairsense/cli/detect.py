@@ -21,7 +21,7 @@ import json
 import shlex
 from pathlib import Path
 
-from stairsense.cli._common import DEFAULT_METHOD, build_detector
+from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.errors import InputError
 from stairsense.io import load_frame
 from stairsense.io._files import read_text
@@ -41,6 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="more inputs, one 'depth_path [camera_path]' a line")
     parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
                         help=f"detection method (default {DEFAULT_METHOD})")
+    add_model_argument(parser)
 
 
 def parse_input_list(text: str, folder: Path, path=None) -> list[tuple[Path, Path | None]]:
@@ -72,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         inputs += read_input_list(args.list_file)
     if not inputs:
         raise InputError("no inputs: give DEPTH paths or --list FILE")
-    detector = build_detector(args.method)
+    detector = build_detectors([args.method], args.model)[args.method]
     for index, (depth, camera) in enumerate(inputs):
         frame = load_frame(depth, camera or args.camera, index=index)
         report = detector.detect(frame)

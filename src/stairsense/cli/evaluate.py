@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
-from stairsense.cli._common import DEFAULT_METHOD, build_detector
+from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.cli.sim import int_at_least
 from stairsense.eval.dataset import Sample, find_samples, load_sample
 from stairsense.eval.metrics import Pair, evaluate
@@ -56,6 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--method", "--methods", dest="methods", type=method_names,
                         default=[DEFAULT_METHOD], metavar="NAME[,NAME...]",
                         help=f"method(s) to evaluate, side by side (default {DEFAULT_METHOD})")
+    add_model_argument(parser)
     parser.add_argument("--limit", type=int_at_least(1), metavar="N",
                         help="evaluate only the first N frames")
     parser.add_argument("--json", type=Path, metavar="OUT", help="write every metric here")
@@ -95,7 +96,7 @@ def report(metrics_by_method: dict[str, dict], data: Path) -> str:
 
 def run(args: argparse.Namespace) -> int:
     samples = find_samples(args.data, args.limit)
-    detectors = {name: build_detector(name) for name in args.methods}
+    detectors = build_detectors(args.methods, args.model)
     progress = not args.no_progress and sys.stderr.isatty()
     pairs = predict(detectors, samples, progress)
     metrics = {name: evaluate(method_pairs) for name, method_pairs in pairs.items()}

@@ -381,6 +381,7 @@ class HoughProfileDetector:
         self.classifier = classifier
         path = model_path or shipped_model_path(self.default_model)
         self.model_ = HoughProfileModel.load(path)
+        self.model_name_ = Path(path).name
         if classifier not in self.model_.classifiers:
             raise ValueError(f"model {path} has no classifier {classifier!r}; it has "
                              f"{', '.join(self.model_.classifiers)}")
@@ -391,7 +392,8 @@ class HoughProfileDetector:
         if feature.vector is None:
             confidence = None if feature.unusable_input else self.model_.none_share_without_line
             return none_report(self.name, frame, feature.reason, clock.finish(),
-                               confidence=confidence, classifier=self.classifier)
+                               confidence=confidence, classifier=self.classifier,
+                               model=self.model_name_)
         estimator = self.model_.classifiers[self.classifier]
         probabilities = estimator.predict_proba(feature.vector[None, :])[0]
         best = int(np.argmax(probabilities))
@@ -403,7 +405,8 @@ class HoughProfileDetector:
                            confidence=float(np.clip(probabilities[best], 0.0, 1.0)),
                            source=frame.source or None, frame=frame.index,
                            timing_ms=clock.finish(),
-                           extra={"classifier": self.classifier, "feature_line_px": line})
+                           extra={"classifier": self.classifier, "model": self.model_name_,
+                                  "feature_line_px": line})
 
 
 class HoughProfilePaperDetector(HoughProfileDetector):
