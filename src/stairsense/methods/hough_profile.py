@@ -24,7 +24,9 @@ Recognition" (Intel RealSense D435i).
 4. **Classifier** (scikit-learn): SVM (RBF), Gaussian and Multinomial Naive Bayes, and the
    MLP of four hidden ReLU layers of 100, 50, 25 and 10 units. The SVM and the MLP see
    standardised features, Multinomial NB features scaled to [0, 1] (it needs counts-like,
-   non-negative inputs); the paper does not say how it scaled them.
+   non-negative inputs); the paper does not say how it scaled them. The detector's
+   classifiers have temperature-scaled probabilities (:func:`calibrated_classifier`): the
+   confidence of a report is the calibrated probability of its label.
 
 A frame where no step-edge line is found (``"longest"``) or where the depth along the
 feature line is mostly missing gives ``none``, with the model's measured share of such
@@ -65,7 +67,7 @@ TRUSTED_TYPES = [
     "sklearn.svm._classes.SVC",
     "sklearn.calibration.CalibratedClassifierCV",
     "sklearn.calibration._CalibratedClassifier",
-    "sklearn.calibration._SigmoidCalibration",
+    "sklearn.calibration._TemperatureScaling",
     "sklearn.naive_bayes.GaussianNB",
     "sklearn.naive_bayes.MultinomialNB",
     "sklearn.neural_network._multilayer_perceptron.MLPClassifier",
@@ -265,17 +267,16 @@ def frame_feature(frame: Frame, params: ProfileParams = ProfileParams(),
 
 # ---------------------------------------------------------------------------- classifiers
 def make_classifier(name: str, seed: int = 0):
-    """An unfitted scikit-learn classifier ``name`` (one of :data:`CLASSIFIERS`)."""
-    from sklearn.calibration import CalibratedClassifierCV
+    """An unfitted scikit-learn classifier ``name`` (one of :data:`CLASSIFIERS`), as the
+    paper's protocol scores it (see :func:`calibrated_classifier` for the detector's)."""
     from sklearn.naive_bayes import GaussianNB, MultinomialNB
     from sklearn.neural_network import MLPClassifier
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import MinMaxScaler, StandardScaler
     from sklearn.svm import SVC
 
-    if name == "svm":  # probabilities by Platt scaling on held-out folds
-        return make_pipeline(StandardScaler(), CalibratedClassifierCV(
-            SVC(kernel="rbf", random_state=seed), method="sigmoid", ensemble=False))
+    if name == "svm":
+        return make_pipeline(StandardScaler(), SVC(kernel="rbf", random_state=seed))
     if name == "gaussian-nb":
         return GaussianNB()
     if name == "multinomial-nb":
@@ -287,6 +288,17 @@ def make_classifier(name: str, seed: int = 0):
             hidden_layer_sizes=(100, 50, 25, 10), activation="relu", max_iter=500,
             random_state=seed))
     raise ValueError(f"unknown classifier {name!r}; choose from {', '.join(CLASSIFIERS)}")
+
+
+def calibrated_classifier(name: str, seed: int = 0):
+    """:func:`make_classifier` with temperature-scaled probabilities, the temperature fitted
+    on 5-fold out-of-fold predictions, then the classifier refitted on all the data: the
+    label is the classifier's, the confidence an honest probability (uncalibrated, the
+    MLP is overconfident and Gaussian NB's probabilities are nearly always 0 or 1)."""
+    from sklearn.calibration import CalibratedClassifierCV
+
+    return CalibratedClassifierCV(make_classifier(name, seed), method="temperature", cv=5,
+                                  ensemble=False)
 
 
 def _skops_io():

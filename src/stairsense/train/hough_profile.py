@@ -17,6 +17,7 @@ from stairsense.methods.hough_profile import (
     CLASSIFIERS,
     HoughProfileModel,
     ProfileParams,
+    calibrated_classifier,
     frame_feature,
     make_classifier,
 )
@@ -69,14 +70,15 @@ def training_rows(features: LabelledFeatures, classes: Sequence[str]) -> np.ndar
 def fit_model(features: LabelledFeatures, classes: Sequence[str],
               classifiers: Sequence[str] = CLASSIFIERS, seed: int = 0,
               source: dict | None = None) -> HoughProfileModel:
-    """Classifiers ``classifiers`` fitted on the samples of ``classes`` with a feature;
+    """Classifiers ``classifiers`` (calibrated, :func:`calibrated_classifier`) fitted on
+    the samples of ``classes`` with a feature;
     ``source`` (where the data came from) goes into the model's ``training`` record."""
     rows = training_rows(features, classes)
     if len(rows) == 0 or len(set(features.labels[rows])) < 2:
         raise ValueError("fewer than two classes among the frames with a feature line; "
                          "need frames of at least two of " + ", ".join(classes))
     x, y = features.vectors[rows], features.labels[rows]
-    fitted = {name: make_classifier(name, seed).fit(x, y) for name in classifiers}
+    fitted = {name: calibrated_classifier(name, seed).fit(x, y) for name in classifiers}
     lineless = ~features.found & ~features.unusable
     none_share = float(np.mean(features.labels[lineless] == "none")) if lineless.any() else 1.0
     per_class = {str(c): int(np.sum(features.labels == c)) for c in sorted(set(features.labels))}
