@@ -218,6 +218,17 @@ def test_model_round_trip(tmp_path, analytic_model, analytic_set):
                                       analytic_model.classifiers[name].predict_proba(vectors))
 
 
+def test_training_is_reproducible(analytic_set, analytic_model):
+    """The same features and seed give the same classifiers (the shipped models' claim)."""
+    vectors, labels = analytic_set
+    features = LabelledFeatures(analytic_model.params, labels, vectors,
+                                np.zeros(len(labels), bool))
+    again = fit_model(features, ("up", "down", "none"), ("mlp", "svm"), seed=0)
+    for name in ("mlp", "svm"):
+        np.testing.assert_array_equal(again.classifiers[name].predict_proba(vectors),
+                                      analytic_model.classifiers[name].predict_proba(vectors))
+
+
 def test_model_loading_refuses_bad_files(tmp_path):
     import os
 
