@@ -391,3 +391,9 @@ def test_real_pcl_grabber_frames_are_none(shared_dir):
         detector = get_detector(name)
         for path in paths:
             assert detector.detect(load_frame(path)).label == "none", (name, path)
+
+
+def test_train_refuses_a_missing_model_folder_before_training(sim_dataset, capsys):
+    assert main(["train", "hough-profile", "--data", str(sim_dataset), "--out",
+                 "/nonexistent/m.skops", "--no-progress"]) == 2
+    assert "/nonexistent: the model's folder does not exist" in capsys.readouterr().err

@@ -1,9 +1,10 @@
 """Train a learned detection method on a labelled data set (a ``stairsense sim`` folder or
 any folder of ``<stem>.truth.json`` files with their depth, colour and camera files).
 
-``train hough-profile`` computes the Hough-line depth profile of every frame, fits the
-SVM, Gaussian and Multinomial Naive Bayes and MLP classifiers on the frames of the chosen
-classes that gave a feature line, and writes them with their feature parameters to one
+``train hough-profile`` computes the depth profile of every frame along the chosen
+feature line (the image's centre column, or the Hough-line variants), fits the SVM,
+Gaussian and Multinomial Naive Bayes and MLP classifiers on the frames of the chosen
+classes that gave a profile, and writes them with their feature parameters to one
 skops model file. ``--protocol`` also prints the paper's evaluation over those frames
 (stratified 70/30 split and 10-fold cross validation, overall and per-class accuracy).
 """
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 
 from stairsense.cli.sim import int_at_least
+from stairsense.errors import InputError
 from stairsense.eval.dataset import find_samples
 from stairsense.eval.tables import frames, markdown_table, percent
 from stairsense.io._files import read_json
@@ -114,6 +116,8 @@ def run(args: argparse.Namespace) -> int:
     )
 
     samples = find_samples(args.data, args.limit)
+    if not args.out.parent.is_dir():  # before minutes of training, not after
+        raise InputError("the model's folder does not exist", args.out.parent)
     params = ProfileParams(feature_line=args.feature_line, profile_length=args.profile_length,
                            normalization=args.normalization)
     classes = LABEL_SETS[args.classes]
