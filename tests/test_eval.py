@@ -62,6 +62,13 @@ def test_classification_scores():
     assert c["per_label"]["none"]["recall"] == 0.0
     assert c["false_alarm_rate"] == 1.0
     assert c["stairs_accuracy"] == 1.0  # both truth-stairs frames in the right direction
+    # Confidences 0.95 (up, right), 0.85 (down, right), 0.91 (up on a floor: a false alarm).
+    assert c["operating_points"] == [
+        {"threshold": 0.5, "false_alarm_rate": 1.0, "stairs_recall": 1.0},
+        {"threshold": 0.7, "false_alarm_rate": 1.0, "stairs_recall": 1.0},
+        {"threshold": 0.9, "false_alarm_rate": 1.0, "stairs_recall": 0.5}]
+    assert metrics.operating_points(PAIRS, [0.92])[0] == {
+        "threshold": 0.92, "false_alarm_rate": 0.0, "stairs_recall": 0.5}
     flipped = [(none(), PAIRS[0][1]), PAIRS[1], (stairs("up", 0.15, None, 1, 3, 0, 2), PAIRS[1][1])]
     assert metrics.classification(flipped)["stairs_accuracy"] == pytest.approx(1 / 3)
     assert c["by_family"] == {"floor": {"frames": 1, "accuracy": 0.0},

@@ -82,6 +82,30 @@ def accuracy_by(pairs: Sequence[Pair], group_of: Callable[[StairReport], str],
             for name in names}
 
 
+OPERATING_THRESHOLDS = (0.5, 0.7, 0.9)
+
+
+def operating_points(pairs: Sequence[Pair],
+                     thresholds: Sequence[float] = OPERATING_THRESHOLDS) -> list[dict]:
+    """What a user who acts only on stairs reports of ``confidence >= t`` gets, per
+    threshold ``t``: ``false_alarm_rate`` (share of the truth-none frames with such a
+    report) and ``stairs_recall`` (share of the truth up / down frames with such a report
+    in the right direction). A stairs report without a confidence counts at every
+    threshold."""
+    none = [p for p, t in pairs if t.label == "none"]
+    stairs = [(p, t) for p, t in pairs if t.label != "none"]
+
+    def acted(report: StairReport, threshold: float) -> bool:
+        return report.label != "none" and (report.confidence is None
+                                           or report.confidence >= threshold)
+
+    return [{"threshold": t,
+             "false_alarm_rate": _ratio(sum(acted(p, t) for p in none), len(none)),
+             "stairs_recall": _ratio(sum(acted(p, t) and p.label == tr.label
+                                         for p, tr in stairs), len(stairs))}
+            for t in thresholds]
+
+
 def classification(pairs: Sequence[Pair]) -> dict:
     """3-class scores: accuracy; ``stairs_accuracy``, the share of the truth up / down
     frames labelled in their direction (the up/down accuracy of the papers that classify
@@ -105,6 +129,7 @@ def classification(pairs: Sequence[Pair]) -> dict:
             "confusion": confusion,
             "false_alarm_rate": _ratio(matrix[none].sum() - matrix[none, none],
                                        matrix[none].sum()),
+            "operating_points": operating_points(pairs),
             "by_family": accuracy_by(pairs, scene_family),
             "by_distance": accuracy_by(pairs, distance_band,
                                        order=[*distance_band_names(), NO_STAIRS])}

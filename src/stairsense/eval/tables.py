@@ -56,6 +56,9 @@ def metric_rows(metrics: Mapping) -> list[tuple[str, str]]:
         rows += [(f"precision {label}", percent(scores["precision"])),
                  (f"recall {label}", percent(scores["recall"]))]
     rows.append(("false-alarm rate (truth none)", percent(c["false_alarm_rate"])))
+    rows += [(f"acting on confidence >= {op['threshold']:.1f}: false alarms / up-down recall",
+              f"{percent(op['false_alarm_rate'])} / {percent(op['stairs_recall'])}")
+             for op in c["operating_points"]]
     for kind, groups in (("family", c["by_family"]), ("first step", c["by_distance"])):
         rows += [(f"accuracy: {kind} {name} ({frames(group['frames'])})",
                   percent(group["accuracy"])) for name, group in groups.items()]
