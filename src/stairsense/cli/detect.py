@@ -17,14 +17,12 @@ inputs before it are already printed.
 from __future__ import annotations
 
 import argparse
-import json
-import shlex
 from pathlib import Path
 
 from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.errors import InputError
-from stairsense.io import load_frame
-from stairsense.io._files import read_text
+from stairsense.io.sinks import report_line
+from stairsense.io.sources import FileSource, read_input_list
 
 NAME = "detect"
 HELP = "detect stairs in depth frames; one JSON report per frame on stdout"
@@ -44,29 +42,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_argument(parser)
 
 
-def parse_input_list(text: str, folder: Path, path=None) -> list[tuple[Path, Path | None]]:
-    """The (depth, camera or None) pairs of an input list's ``text``, paths relative to
-    ``folder``; InputError naming ``path`` and the line of a malformed line."""
-    inputs = []
-    for number, line in enumerate(text.splitlines(), start=1):
-        try:
-            fields = shlex.split(line, comments=True)
-        except ValueError as err:
-            raise InputError(f"line {number}: {err}", path) from None
-        if len(fields) > 2:
-            raise InputError(f"line {number}: expected 'depth_path [camera_path]', got "
-                             f"{len(fields)} fields", path)
-        if fields:
-            depth, *camera = (folder / f for f in fields)
-            inputs.append((depth, camera[0] if camera else None))
-    return inputs
-
-
-def read_input_list(path: Path) -> list[tuple[Path, Path | None]]:
-    """The (depth, camera or None) pairs of the input list file ``path``."""
-    return parse_input_list(read_text(path), path.parent, path)
-
-
 def run(args: argparse.Namespace) -> int:
     inputs = [(depth, None) for depth in args.depths]
     if args.list_file is not None:
@@ -74,8 +49,6 @@ def run(args: argparse.Namespace) -> int:
     if not inputs:
         raise InputError("no inputs: give DEPTH paths or --list FILE")
     detector = build_detectors([args.method], args.model)[args.method]
-    for index, (depth, camera) in enumerate(inputs):
-        frame = load_frame(depth, camera or args.camera, index=index)
-        report = detector.detect(frame)
-        print(json.dumps(report.to_dict(), separators=(",", ":")), flush=True)
+    for frame in FileSource(inputs, args.camera):
+        print(report_line(detector.detect(frame)), flush=True)
     return 0

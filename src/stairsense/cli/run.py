@@ -1,0 +1,91 @@
+"""Run a detection method over a source of frames: one SPEC report per frame, in frame
+order, on stdout (or ``--out DIR``/reports.jsonl); progress and a summary on stderr.
+
+SOURCE is a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
+``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
+(``.txt`` / ``.list``: ``depth_path [camera_path]`` a line), one frame file, or
+``sim:PRESET`` (``--n`` frames rendered by the simulator; ``sim:walk-up`` and
+``sim:walk-down`` are 30 fps walks). Each report is written as soon as its frame is done.
+A file that cannot be read stops the run with one line on stderr and exit code 2; Ctrl-C
+stops it with exit code 130; either way the reports written so far stay intact and the
+summary is printed. ``--out DIR`` also writes ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from tqdm import tqdm
+
+from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
+from stairsense.cli.sim import int_at_least
+from stairsense.io._files import write_json
+from stairsense.io.sinks import JsonlSink, SummarySink
+from stairsense.io.sources import open_source
+
+NAME = "run"
+HELP = "run a method over a folder, list, file or simulated sequence of frames"
+DEFAULT_SIM_FRAMES = 90
+REPORTS_FILE, SUMMARY_FILE = "reports.jsonl", "summary.json"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("source", metavar="SOURCE",
+                        help="a folder, an input list (.txt/.list), a frame file, or sim:PRESET")
+    parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
+                        help=f"detection method (default {DEFAULT_METHOD})")
+    add_model_argument(parser)
+    parser.add_argument("--camera", type=Path, metavar="CAM.json",
+                        help="camera JSON of depth images that have none beside them")
+    parser.add_argument("--out", type=Path, metavar="DIR",
+                        help=f"write {REPORTS_FILE} and {SUMMARY_FILE} here instead of "
+                             "reports on stdout (created if missing)")
+    parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
+                        help=f"frames of a sim: source (default {DEFAULT_SIM_FRAMES})")
+    parser.add_argument("--seed", type=int, default=0, help="seed of a sim: source (default 0)")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (default: shown when stderr is a terminal)")
+
+
+def run(args: argparse.Namespace) -> int:
+    detector = build_detectors([args.method], args.model)[args.method]
+    source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed)
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        stream = open(args.out / REPORTS_FILE, "w", encoding="utf-8")  # noqa: SIM115
+    else:
+        stream = sys.stdout
+    reports, summary = JsonlSink(stream), SummarySink()
+    progress = not args.no_progress and sys.stderr.isatty()
+    start, interrupted = time.perf_counter(), False
+    try:
+        with tqdm(total=source.frames_total, desc=args.method, unit="frame", file=sys.stderr,
+                  disable=not progress) as bar:
+            for frame in source:
+                report = detector.detect(frame)
+                for sink in (reports, summary):
+                    sink.write(frame, report)
+                bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        reports.close()
+        if stream is not sys.stdout:
+            stream.close()
+        elapsed = time.perf_counter() - start
+        done = summary.summary()
+        done.update({"source": source.name, "method": args.method,
+                     "frames_per_s": done["frames"] / elapsed if elapsed > 0 else None,
+                     "interrupted": interrupted})
+        if args.out is not None:
+            write_json(args.out / SUMMARY_FILE, done)
+        print(f"{args.method} on {source.name}: {done['frames']} frames in {elapsed:.1f} s"
+              f"{' (interrupted)' if interrupted else ''}", file=sys.stderr)
+        print(summary.table(), file=sys.stderr)
+        if args.out is not None:
+            print(f"reports: {args.out / REPORTS_FILE}; summary: {args.out / SUMMARY_FILE}",
+                  file=sys.stderr)
+    return 130 if interrupted else 0

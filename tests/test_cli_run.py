@@ -1,0 +1,109 @@
+"""``stairsense run``: sources (folder, list, file, sim:PRESET), the JSONL and summary
+sinks, and what a bad input or Ctrl-C leaves behind."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from stairsense.cli import main
+from stairsense.io.sources import FileSource, is_frame_file, open_source
+
+
+def run(capsys, *argv):
+    code = main(["run", *map(str, argv), "--no-progress"])
+    out, err = capsys.readouterr()
+    return code, [json.loads(line) for line in out.splitlines()], err
+
+
+def test_folder_source_matches_detect(sim_dataset, capsys, validator):
+    code, reports, err = run(capsys, sim_dataset)
+    assert code == 0
+    depths = sorted(str(p) for p in sim_dataset.glob("*.depth.png"))
+    assert main(["detect", *depths]) == 0
+    detected = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["frame"] for r in reports] == list(range(len(depths)))
+    assert [r["source"] for r in reports] == depths
+    for report, same in zip(reports, detected):
+        validator.validate(report)
+        assert {k: v for k, v in report.items() if k != "timing_ms"} == \
+            {k: v for k, v in same.items() if k != "timing_ms"}
+    assert f"{len(depths)} frames" in err and "| frames up" in err
+
+
+def test_folder_takes_depth_images_not_colour_or_labels(sim_dataset):
+    names = [p.name for p in sim_dataset.iterdir() if is_frame_file(p)]
+    assert names and all(n.endswith(".depth.png") for n in names)
+    source = FileSource.from_folder(sim_dataset)
+    assert source.frames_total == len(names)
+
+
+def test_sim_source_and_out_folder(tmp_path, capsys):
+    out = tmp_path / "run"
+    code, reports, err = run(capsys, "sim:walk-down", "--n", 4, "--method", "hough-profile",
+                             "--out", out)
+    assert code == 0 and reports == []  # the reports went to the file
+    lines = (out / "reports.jsonl").read_text().splitlines()
+    assert [json.loads(line)["frame"] for line in lines] == [0, 1, 2, 3]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["frames"] == 4 and summary["method"] == "hough-profile"
+    assert summary["source"] == "sim:walk-down (seed 0)" and not summary["interrupted"]
+    assert sum(summary["labels"].values()) == 4
+    assert "reports.jsonl" in err
+
+
+def test_list_source_stops_at_a_bad_file_and_keeps_the_reports(tmp_path, sim_dataset, capsys):
+    good = min(sim_dataset.glob("*.depth.png"))
+    listing = tmp_path / "inputs.txt"
+    listing.write_text(f"{good}\n{tmp_path / 'missing.depth.png'}\n")
+    code, reports, err = run(capsys, listing)
+    assert code == 2 and len(reports) == 1 and reports[0]["source"] == str(good)
+    assert "missing.depth.png: cannot read file (no such file)" in err
+    assert "1 frames" in err  # the summary of what was done
+
+
+@pytest.mark.parametrize("source, message", [
+    ("sim:nosuch", "unknown simulator preset 'nosuch'"),
+    ("/nonexistent/folder", "no such file or folder"),
+])
+def test_bad_sources(source, message, capsys):
+    code, reports, err = run(capsys, source)
+    assert code == 2 and reports == []
+    assert message in err and len(err.strip().splitlines()) == 1
+
+
+def test_empty_folder_is_refused(tmp_path, capsys):
+    code, _, err = run(capsys, tmp_path)
+    assert code == 2 and "holds no depth images" in err
+
+
+def test_open_source_kinds(sim_dataset):
+    one = min(sim_dataset.glob("*.depth.png"))
+    assert open_source(str(one)).frames_total == 1
+    assert open_source("sim:mixed", n=3).frames_total == 3
+
+
+def test_ctrl_c_stops_cleanly(tmp_path):
+    """SIGINT during a long run: exit 130, every report line whole, the summary written."""
+    out = tmp_path / "run"
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    process = subprocess.Popen([sys.executable, "-m", "stairsense", "run", "sim:walk-up",
+                                "--n", "500", "--out", str(out), "--no-progress"],
+                               stderr=subprocess.PIPE, text=True, env=env)
+    reports = out / "reports.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (reports.exists() and
+                                               reports.read_text().count("\n") >= 2):
+        time.sleep(0.1)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err
+    lines = reports.read_text().splitlines()
+    assert len(lines) >= 2 and all(json.loads(line)["method"] == "geometric" for line in lines)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and summary["frames"] == len(lines)
+    assert "(interrupted)" in err
