@@ -1,7 +1,9 @@
 """Run a detection method over a source of frames: one SPEC report per frame, in frame
 order, on stdout (or ``--out DIR``/reports.jsonl); progress and a summary on stderr.
 
-SOURCE is a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
+SOURCE is a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
+file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``; topics found by type or given
+with ``--depth-topic``, ``--info-topic``, ``--imu-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
 ``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
 (``.txt`` / ``.list``: ``depth_path [camera_path]`` a line), one frame file, or
 ``sim:PRESET`` (``--n`` frames rendered by the simulator; ``sim:walk-up`` and
@@ -34,7 +36,8 @@ REPORTS_FILE, SUMMARY_FILE = "reports.jsonl", "summary.json"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="SOURCE",
-                        help="a folder, an input list (.txt/.list), a frame file, or sim:PRESET")
+                        help="a ROS 2 bag, a folder, an input list (.txt/.list), a frame "
+                             "file, or sim:PRESET")
     parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
                         help=f"detection method (default {DEFAULT_METHOD})")
     add_model_argument(parser)
@@ -46,13 +49,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
                         help=f"frames of a sim: source (default {DEFAULT_SIM_FRAMES})")
     parser.add_argument("--seed", type=int, default=0, help="seed of a sim: source (default 0)")
+    for name in ("depth", "info", "imu"):
+        kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu"}[name]
+        parser.add_argument(f"--{name}-topic", metavar="TOPIC",
+                            help=f"ROS 2 bag: {kind} topic (default: found by type)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: shown when stderr is a terminal)")
 
 
 def run(args: argparse.Namespace) -> int:
     detector = build_detectors([args.method], args.model)[args.method]
-    source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed)
+    topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu")
+              if getattr(args, f"{k}_topic") is not None}
+    source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
+                         topics=topics)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         stream = open(args.out / REPORTS_FILE, "w", encoding="utf-8")  # noqa: SIM115

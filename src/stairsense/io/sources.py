@@ -6,6 +6,8 @@ order, numbered from 0, and says how many it holds when it knows.
   list file or single paths (read by :func:`stairsense.io.load_frame`).
 - :class:`SimSource` (``sim:PRESET``): frames rendered by the simulator as they are needed
   (needs the ``sim`` extra).
+- :class:`stairsense.io.ros2bag.Ros2BagSource`: depth images of a ROS 2 bag (``ros``
+  extra).
 
 :func:`open_source` turns a SOURCE argument of ``stairsense run`` into one of them.
 """
@@ -139,14 +141,20 @@ class SimSource:
 
 
 def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 0,
-                sim_camera: str | None = None) -> Source:
+                sim_camera: str | None = None, topics: dict | None = None) -> Source:
     """The source a ``stairsense run`` SOURCE names: ``sim:PRESET`` (``n`` frames of seed
-    ``seed``, camera preset ``sim_camera``), a folder, an input list file (``.txt`` /
-    ``.list``) or one frame file. ``camera``: the camera JSON of file inputs that have
-    none beside them. InputError naming the source when it is none of these."""
+    ``seed``, camera preset ``sim_camera``), a ROS 2 bag (a rosbag2 folder, an ``.mcap``
+    or ``.db3`` file; ``topics``: ``depth_topic`` / ``info_topic`` / ``imu_topic`` where
+    given), a folder, an input list file (``.txt`` / ``.list``) or one frame file.
+    ``camera``: the camera JSON of file inputs that have none beside them. InputError
+    naming the source when it is none of these."""
+    from stairsense.io.ros2bag import Ros2BagSource, is_ros2_bag
+
     if spec.startswith(SIM_PREFIX):
         return SimSource(spec[len(SIM_PREFIX):], n, seed, sim_camera)
     path = Path(spec)
+    if is_ros2_bag(path):
+        return Ros2BagSource(path, **(topics or {}))
     if path.is_dir():
         return FileSource.from_folder(path, camera)
     if not path.exists():

@@ -1,0 +1,172 @@
+"""Depth frames from ROS 2 bags, read with rosbags (the ``ros`` extra; no ROS installation).
+
+A bag is a rosbag2 folder (``metadata.yaml`` with sqlite3 ``.db3`` or ``.mcap`` storage)
+or a single ``.mcap`` / ``.db3`` file. Frames come from a ``sensor_msgs/msg/Image`` depth
+topic (encoding ``16UC1``: millimetres, or ``32FC1``: metres; 0 or NaN = no measurement)
+with the latest ``sensor_msgs/msg/CameraInfo`` before each image (intrinsics from ``k``)
+and, when the bag has one, the latest ``sensor_msgs/msg/Imu``: gravity is the opposite
+of its ``linear_acceleration`` (an accelerometer at rest reads +g upwards), taken in the
+camera frame (as in a RealSense's IMU optical frame, which is aligned with its depth
+optical frame). Topics not given are found by type (an Image topic of a depth encoding,
+preferring names with "depth"; the CameraInfo topic of the same namespace; any Imu,
+preferring "accel").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from stairsense.errors import InputError
+from stairsense.types import CameraIntrinsics, Frame
+
+IMAGE, CAMERA_INFO, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/Imu"
+DEPTH_ENCODINGS = {"16UC1": (np.uint16, 0.001), "mono16": (np.uint16, 0.001),
+                   "32FC1": (np.float32, 1.0)}
+BAG_SUFFIXES = (".mcap", ".db3")
+
+
+def is_ros2_bag(path: Path) -> bool:
+    """A rosbag2 folder (with ``metadata.yaml``) or an ``.mcap`` / ``.db3`` file."""
+    path = Path(path)
+    return ((path.is_dir() and (path / "metadata.yaml").is_file())
+            or (path.is_file() and path.suffix.lower() in BAG_SUFFIXES))
+
+
+def _rosbags():
+    try:
+        from rosbags.highlevel import AnyReader
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise ImportError("ROS 2 bags need rosbags: pip install 'stairsense[ros]'") from None
+    return AnyReader, get_typestore(Stores.ROS2_HUMBLE)
+
+
+def _namespace(topic: str) -> str:
+    return topic.rsplit("/", 1)[0]
+
+
+def depth_image(msg, where: str) -> tuple[np.ndarray, float]:
+    """(H, W) depth in the message's units and the metres per unit of a depth ``Image``;
+    InputError for another encoding or a data size that does not match."""
+    if msg.encoding not in DEPTH_ENCODINGS:
+        raise InputError(f"depth image encoding {msg.encoding!r} is not a depth encoding "
+                         f"({', '.join(DEPTH_ENCODINGS)})", where)
+    dtype, scale = DEPTH_ENCODINGS[msg.encoding]
+    dtype = np.dtype(dtype).newbyteorder(">" if msg.is_bigendian else "<")
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    data = np.asarray(msg.data, dtype=np.uint8)
+    if h == 0 or w == 0 or step < w * dtype.itemsize or data.size < h * step:
+        raise InputError(f"depth image {w}x{h} (step {step}) holds {data.size} bytes", where)
+    rows = data[: h * step].reshape(h, step)[:, : w * dtype.itemsize]
+    return np.ascontiguousarray(rows).view(dtype).astype(dtype.newbyteorder("=")), scale
+
+
+class Ros2BagSource:
+    """The depth frames of a ROS 2 bag (see the module docstring), in time order."""
+
+    def __init__(self, path, depth_topic: str | None = None, info_topic: str | None = None,
+                 imu_topic: str | None = None):
+        self.path = Path(path)
+        any_reader, self._typestore = _rosbags()
+        self._any_reader = any_reader
+        with self._open() as reader:
+            topics = {c.topic: c.msgtype for c in reader.connections if c.msgcount > 0}
+            self.depth_topic = depth_topic or self._find_depth(reader, topics)
+            self.info_topic = info_topic or self._find(topics, CAMERA_INFO,
+                                                      _namespace(self.depth_topic))
+            self.imu_topic = imu_topic or self._find(topics, IMU, None, "accel", required=False)
+            for topic, msgtype in ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
+                                   (self.imu_topic, IMU)):
+                if topic is not None and topics.get(topic) != msgtype:
+                    found = topics.get(topic)
+                    raise InputError(f"topic {topic} is {'missing' if found is None else found}"
+                                     f", expected {msgtype}", self.path)
+            self.frames_total = sum(c.msgcount for c in reader.connections
+                                    if c.topic == self.depth_topic)
+        self.name = f"ROS 2 bag {self.path} ({self.depth_topic})"
+
+    @contextmanager
+    def _open(self):
+        """The opened rosbags reader, closed on leaving; InputError for an unreadable bag."""
+        from rosbags.highlevel import AnyReaderError
+
+        try:
+            reader = self._any_reader([self.path], default_typestore=self._typestore)
+            reader.open()
+        except (AnyReaderError, OSError, ValueError, KeyError) as err:
+            raise InputError(f"cannot read ROS 2 bag ({type(err).__name__}: "
+                             f"{' '.join(str(err).split())})", self.path) from None
+        try:
+            yield reader
+        finally:
+            reader.close()
+
+    def _find_depth(self, reader, topics: dict[str, str]) -> str:
+        images = [t for t, m in topics.items() if m == IMAGE]
+        depth = []
+        for connection in (c for c in reader.connections if c.topic in images):
+            for _, _, raw in reader.messages(connections=[connection]):
+                if reader.deserialize(raw, IMAGE).encoding in DEPTH_ENCODINGS:
+                    depth.append(connection.topic)
+                break
+        if not depth:
+            raise InputError(f"no {IMAGE} topic with a depth encoding "
+                             f"({', '.join(DEPTH_ENCODINGS)}); give --depth-topic", self.path)
+        return min(depth, key=lambda t: ("depth" not in t.lower(), t))
+
+    def _find(self, topics: dict[str, str], msgtype: str, namespace: str | None,
+              prefer: str = "", required: bool = True) -> str | None:
+        found = sorted((t for t, m in topics.items() if m == msgtype),
+                       key=lambda t: (namespace is not None and _namespace(t) != namespace,
+                                      prefer not in t.lower(), t))
+        if not found and required:
+            raise InputError(f"no {msgtype} topic: the bag holds no intrinsics for its depth "
+                             "images", self.path)
+        return found[0] if found else None
+
+    def __iter__(self) -> Iterator[Frame]:
+        topics = {self.depth_topic, self.info_topic, self.imu_topic} - {None}
+        camera, gravity, index = None, None, 0
+        with self._open() as reader:
+            connections = [c for c in reader.connections if c.topic in topics]
+            try:
+                for connection, _, raw in reader.messages(connections=connections):
+                    msg = reader.deserialize(raw, connection.msgtype)
+                    if connection.topic == self.info_topic:
+                        camera = msg
+                    elif connection.topic == self.imu_topic:
+                        a = msg.linear_acceleration
+                        gravity = -np.array([a.x, a.y, a.z], dtype=float)
+                    else:
+                        yield self._frame(msg, camera, gravity, index)
+                        index += 1
+            except (InputError, KeyboardInterrupt):
+                raise
+            except Exception as err:  # noqa: BLE001 - any decoding error of a broken bag
+                raise InputError(f"broken message after frame {index} "
+                                 f"({type(err).__name__}: {err})", self.path) from None
+
+    def _frame(self, msg, info, gravity, index: int) -> Frame:
+        where = f"{self.path} ({self.depth_topic}, frame {index})"
+        if info is None:
+            raise InputError(f"no {self.info_topic} message before the depth image: no "
+                             "intrinsics", where)
+        depth, scale = depth_image(msg, where)
+        k = np.asarray(info.k, dtype=float)
+        try:
+            intrinsics = CameraIntrinsics(int(msg.width), int(msg.height), k[0], k[4], k[2],
+                                          k[5], scale)
+            intrinsics.validate(where)
+        except (ValueError, IndexError) as err:
+            raise InputError(f"bad CameraInfo: {err}", where) from None
+        if gravity is not None and not np.linalg.norm(gravity) > 0:
+            gravity = None
+        stamp = msg.header.stamp
+        return Frame(depth_m=depth.astype(np.float32) * np.float32(scale),
+                     intrinsics=intrinsics, gravity=gravity,
+                     timestamp_s=stamp.sec + stamp.nanosec * 1e-9,
+                     source=f"{self.path.name}:{self.depth_topic}", index=index)

@@ -1,0 +1,144 @@
+"""ROS 2 bags (sqlite3 and MCAP) written with rosbags, read back as frames and run."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags")
+
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from stairsense.cli import main
+from stairsense.errors import InputError
+from stairsense.io import load_frame
+from stairsense.io.ros2bag import Ros2BagSource
+
+TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
+T = TYPESTORE.types
+DEPTH, INFO, IMU = "/camera/depth/image_rect_raw", "/camera/depth/camera_info", "/camera/imu"
+
+
+def header(k: int):
+    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+        sec=100 + k // 30, nanosec=(k % 30) * 33_333_333), frame_id="camera_depth_optical_frame")
+
+
+def depth_message(depth_m: np.ndarray, k: int, encoding: str):
+    if encoding == "16UC1":
+        raw = np.nan_to_num(np.round(depth_m * 1000), nan=0).astype("<u2")
+    else:
+        raw = depth_m.astype("<f4")
+    h, w = depth_m.shape
+    return T["sensor_msgs/msg/Image"](header=header(k), height=h, width=w, encoding=encoding,
+                                      is_bigendian=0, step=w * raw.itemsize,
+                                      data=raw.view(np.uint8).reshape(-1))
+
+
+def info_message(camera, k: int):
+    K = np.array([camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1], float)
+    return T["sensor_msgs/msg/CameraInfo"](
+        header=header(k), height=camera.height, width=camera.width, distortion_model="plumb_bob",
+        d=np.zeros(5), k=K, r=np.eye(3).reshape(-1), p=np.zeros(12), binning_x=0, binning_y=0,
+        roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0,
+                                                  do_rectify=False))
+
+
+def imu_message(gravity, k: int):
+    v3, q = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Quaternion"]
+    a = -9.81 * np.asarray(gravity)  # at rest the accelerometer reads +g upwards
+    return T["sensor_msgs/msg/Imu"](
+        header=header(k), orientation=q(x=0, y=0, z=0, w=1), orientation_covariance=np.zeros(9),
+        angular_velocity=v3(x=0, y=0, z=0), angular_velocity_covariance=np.zeros(9),
+        linear_acceleration=v3(x=a[0], y=a[1], z=a[2]),
+        linear_acceleration_covariance=np.zeros(9))
+
+
+def write_bag(path, frames, storage=StoragePlugin.SQLITE3, encoding="16UC1", info=True,
+              imu=True):
+    """A rosbag2 bag of ``frames``: CameraInfo and Imu before each depth Image."""
+    with Writer(path, version=9, storage_plugin=storage) as writer:
+        c_depth = writer.add_connection(DEPTH, "sensor_msgs/msg/Image", typestore=TYPESTORE)
+        c_info = writer.add_connection(INFO, "sensor_msgs/msg/CameraInfo", typestore=TYPESTORE)
+        c_imu = writer.add_connection(IMU, "sensor_msgs/msg/Imu", typestore=TYPESTORE)
+        for k, frame in enumerate(frames):
+            t = 1_000_000_000 + k * 33_333_333
+            if info:
+                writer.write(c_info, t, TYPESTORE.serialize_cdr(
+                    info_message(frame.intrinsics, k), "sensor_msgs/msg/CameraInfo"))
+            if imu and frame.gravity is not None:
+                writer.write(c_imu, t + 1, TYPESTORE.serialize_cdr(
+                    imu_message(frame.gravity, k), "sensor_msgs/msg/Imu"))
+            writer.write(c_depth, t + 2, TYPESTORE.serialize_cdr(
+                depth_message(frame.depth_m, k, encoding), "sensor_msgs/msg/Image"))
+    return path
+
+
+@pytest.fixture(scope="module")
+def frames(sim_dataset):
+    frames = [load_frame(p) for p in sorted(sim_dataset.glob("*.depth.png"))]
+    assert any(f.gravity is not None for f in frames)
+    return frames
+
+
+@pytest.mark.parametrize("storage, encoding", [(StoragePlugin.SQLITE3, "16UC1"),
+                                               (StoragePlugin.MCAP, "32FC1")])
+def test_bag_frames_match_the_originals(tmp_path, frames, storage, encoding):
+    bag = write_bag(tmp_path / "bag", frames, storage, encoding)
+    source = Ros2BagSource(bag)
+    assert (source.depth_topic, source.info_topic, source.imu_topic) == (DEPTH, INFO, IMU)
+    assert source.frames_total == len(frames)
+    read = list(source)
+    assert [f.index for f in read] == list(range(len(frames)))
+    for original, got in zip(frames, read):
+        assert got.intrinsics.fx == pytest.approx(original.intrinsics.fx)
+        assert got.intrinsics.cy == pytest.approx(original.intrinsics.cy)
+        np.testing.assert_allclose(got.depth_m, original.depth_m, atol=6e-4, equal_nan=True)
+        if original.gravity is not None:
+            np.testing.assert_allclose(got.gravity, original.gravity, atol=1e-9)
+    assert read[1].timestamp_s == pytest.approx(100 + 1 / 30, abs=1e-6)
+
+
+def test_run_on_a_bag_gives_the_reports_of_the_files(tmp_path, frames, sim_dataset, capsys):
+    bag = write_bag(tmp_path / "bag", frames, StoragePlugin.MCAP)
+    mcap = next(bag.glob("*.mcap"))
+    for source in (bag, mcap):  # the rosbag2 folder, and its .mcap file alone
+        assert main(["run", str(source), "--no-progress"]) == 0
+        reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+        assert [r["frame"] for r in reports] == list(range(len(frames)))
+    assert main(["run", str(sim_dataset), "--no-progress"]) == 0
+    from_files = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["label"] for r in reports] == [r["label"] for r in from_files]
+
+
+def test_bag_problems_are_one_line_errors(tmp_path, frames, capsys):
+    no_info = write_bag(tmp_path / "no_info", frames[:1], info=False)
+    with pytest.raises(InputError, match="holds no intrinsics"):
+        Ros2BagSource(no_info)
+    with pytest.raises(InputError, match="topic /nope is missing"):
+        Ros2BagSource(write_bag(tmp_path / "ok", frames[:1]), depth_topic="/nope")
+    with pytest.raises(InputError, match="topic /camera/imu is sensor_msgs/msg/Imu, expected "
+                                         "sensor_msgs/msg/Image"):
+        Ros2BagSource(tmp_path / "ok", depth_topic=IMU)
+
+    rgb = tmp_path / "rgb"
+    with Writer(rgb, version=9) as writer:
+        c = writer.add_connection(DEPTH, "sensor_msgs/msg/Image", typestore=TYPESTORE)
+        c_info = writer.add_connection(INFO, "sensor_msgs/msg/CameraInfo", typestore=TYPESTORE)
+        msg = depth_message(frames[0].depth_m, 0, "16UC1")
+        msg.encoding = "rgb8"
+        writer.write(c_info, 1, TYPESTORE.serialize_cdr(info_message(frames[0].intrinsics, 0),
+                                                        "sensor_msgs/msg/CameraInfo"))
+        writer.write(c, 2, TYPESTORE.serialize_cdr(msg, "sensor_msgs/msg/Image"))
+    with pytest.raises(InputError, match="no sensor_msgs/msg/Image topic with a depth encoding"):
+        Ros2BagSource(rgb)
+    with pytest.raises(InputError, match="encoding 'rgb8' is not a depth encoding"):
+        list(Ros2BagSource(rgb, depth_topic=DEPTH))
+
+    broken = tmp_path / "broken.mcap"
+    data = next(write_bag(tmp_path / "whole", frames, StoragePlugin.MCAP).glob("*.mcap"))
+    broken.write_bytes(data.read_bytes()[:200])
+    assert main(["run", str(broken), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "broken.mcap" in err and len(err.strip().splitlines()) == 1
