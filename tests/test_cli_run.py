@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from stairsense.cli import main
@@ -107,3 +108,44 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] and summary["frames"] == len(lines)
     assert "(interrupted)" in err
+
+
+def test_overlay_video_and_pictures(tmp_path, capsys):
+    import cv2
+
+    video, pictures = tmp_path / "run.mp4", tmp_path / "pictures"
+    for target in (video, pictures):
+        code, reports, _ = run(capsys, "sim:walk-up", "--n", 4, "--overlay", target)
+        assert code == 0 and len(reports) == 4
+    capture = cv2.VideoCapture(str(video))
+    count = 0
+    while capture.read()[0]:
+        count += 1
+    assert count == 4
+    assert sorted(p.name for p in pictures.iterdir()) == [f"{i:06d}.png" for i in range(4)]
+    assert cv2.imread(str(pictures / "000000.png")).shape[2] == 3
+
+
+def test_drawn_edges_lie_on_the_stairs():
+    """The geometric reports' step edges, projected back into the image, run along the
+    foot of the simulator's true risers, within 12 px (first steps within 3 m, where the detector's
+    heading and distance targets apply; closed risers, so that the riser is there to see)."""
+    from stairsense.io.sinks import stair_edges_px
+    from stairsense.methods import get_detector
+    from stairsense.sim.generate import iter_frames
+    from stairsense.sim.truth import LABEL_RISER_BASE
+
+    detector, checked = get_detector("geometric"), 0
+    for sim in iter_frames(3, 50, "up"):
+        report = detector.detect(sim.frame)
+        if (report.label != "up" or report.stairs.num_steps < 3
+                or report.stairs.first_step.distance_m > 3.0
+                or not sim.truth.extra["truth"]["build"]["closed_risers"]):
+            continue
+        (p, q), *_ = stair_edges_px(sim.frame, report)
+        for t in np.linspace(0.2, 0.8, 5):  # points along the first edge, off its ends
+            u, v = np.rint(p + t * (q - p)).astype(int)
+            window = sim.labels[max(v - 12, 0):v + 13, max(u - 12, 0):u + 13]
+            assert np.any(window >= LABEL_RISER_BASE + 1), (sim.frame.index, u, v)
+        checked += 1
+    assert checked >= 6

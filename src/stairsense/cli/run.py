@@ -10,7 +10,9 @@ with ``--depth-topic``, ``--info-topic``, ``--imu-topic``), a folder of frames (
 ``sim:walk-down`` are 30 fps walks). Each report is written as soon as its frame is done.
 A file that cannot be read stops the run with one line on stderr and exit code 2; Ctrl-C
 stops it with exit code 130; either way the reports written so far stay intact and the
-summary is printed. ``--out DIR`` also writes ``summary.json``.
+summary is printed. ``--out DIR`` also writes ``summary.json``; ``--overlay FILE`` writes
+the colour (or depth) image of each frame with the step edges, label, steps, distance and
+riser drawn on it, as an MP4 video (``.mp4``) or PNG files in a folder.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from tqdm import tqdm
 from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.cli.sim import int_at_least
 from stairsense.io._files import write_json
-from stairsense.io.sinks import JsonlSink, SummarySink
+from stairsense.io.sinks import JsonlSink, OverlaySink, SummarySink
 from stairsense.io.sources import open_source
 
 NAME = "run"
@@ -46,6 +48,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"write {REPORTS_FILE} and {SUMMARY_FILE} here instead of "
                              "reports on stdout (created if missing)")
+    parser.add_argument("--overlay", type=Path, metavar="FILE",
+                        help="write overlay pictures: a .mp4 video, or PNG files in a folder")
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
                         help=f"frames of a sim: source (default {DEFAULT_SIM_FRAMES})")
     parser.add_argument("--seed", type=int, default=0, help="seed of a sim: source (default 0)")
@@ -69,6 +73,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         stream = sys.stdout
     reports, summary = JsonlSink(stream), SummarySink()
+    sinks = [reports, summary] + ([OverlaySink(args.overlay)] if args.overlay else [])
     progress = not args.no_progress and sys.stderr.isatty()
     start, interrupted = time.perf_counter(), False
     try:
@@ -76,13 +81,14 @@ def run(args: argparse.Namespace) -> int:
                   disable=not progress) as bar:
             for frame in source:
                 report = detector.detect(frame)
-                for sink in (reports, summary):
+                for sink in sinks:
                     sink.write(frame, report)
                 bar.update(1)
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        reports.close()
+        for sink in sinks:
+            sink.close()
         if stream is not sys.stdout:
             stream.close()
         elapsed = time.perf_counter() - start

@@ -53,3 +53,12 @@ def camera_to_floor(points_m: np.ndarray, floor_from_camera: np.ndarray,
     out = p @ r.T
     out[..., 2] += np.float32(camera_height_m)
     return out
+
+
+def floor_to_camera(points_m: np.ndarray, floor_from_camera: np.ndarray,
+                    camera_height_m: float) -> np.ndarray:
+    """Transform (..., 3) floor-frame points to the camera frame (the inverse of
+    :func:`camera_to_floor`; same shape, float64)."""
+    p = np.asarray(points_m, dtype=np.float64).copy()
+    p[..., 2] -= camera_height_m
+    return p @ np.asarray(floor_from_camera, dtype=np.float64)

@@ -4,12 +4,15 @@ what was written stays intact).
 
 - :class:`JsonlSink`: one SPEC report a line, flushed per frame.
 - :class:`SummarySink`: counts and timings, printed as a table at the end.
+- :class:`OverlaySink`: the colour (or depth) image with the step edges, label, steps,
+  distance and riser drawn on it, as an MP4 video or PNG files (OpenCV).
 """
 
 from __future__ import annotations
 
 import json
 from collections import Counter
+from pathlib import Path
 from typing import IO, Protocol
 
 import numpy as np
@@ -95,3 +98,89 @@ class SummarySink:
                  ["detect ms per frame, median / p95",
                   f"{number(s['detect_ms_median'], 1)} / {number(s['detect_ms_p95'], 1)}"]]
         return markdown_table(["run summary", "value"], rows)
+
+
+def stair_edges_px(frame: Frame, report: StairReport) -> list[np.ndarray]:
+    """The report's step edges as (2, 2) pixel end points in ``frame``'s image (first step
+    first), from its ``extra`` ``edges_floor_m`` (floor-frame end points), ``gravity_camera``
+    and ``camera_height_m``; empty where the report lacks them (classifier methods)."""
+    from stairsense.geometry.frames import floor_from_camera_rotation, floor_to_camera
+    from stairsense.geometry.pointcloud import project_points
+
+    edges, gravity = report.extra.get("edges_floor_m"), report.extra.get("gravity_camera")
+    if not edges or gravity is None or report.camera_height_m is None or not frame.is_organized:
+        return []
+    rotation = floor_from_camera_rotation(gravity)
+    cam = floor_to_camera(np.asarray(edges, dtype=float), rotation, report.camera_height_m)
+    return [uv for uv in project_points(cam, frame.intrinsics) if np.all(np.isfinite(uv))]
+
+
+def overlay_image(frame: Frame, report: StairReport) -> np.ndarray:
+    """(H, W, 3) uint8 BGR picture of a frame and its report: the colour image (else the
+    depth in a colour map, near warm), the step edges drawn (first step thickest), and
+    the label, steps, distance and riser written at the top."""
+    import cv2
+
+    if not frame.is_organized:
+        canvas = np.zeros((480, 640, 3), np.uint8)
+    elif frame.color is not None:
+        canvas = cv2.cvtColor(frame.color, cv2.COLOR_RGB2BGR)
+    else:
+        inverse = np.nan_to_num(1.0 / frame.depth_m, nan=0.0)
+        scaled = np.clip(inverse / max(float(np.percentile(inverse, 99)), 1e-6), 0, 1)
+        canvas = cv2.applyColorMap((255 * scaled).astype(np.uint8), cv2.COLORMAP_TURBO)
+        canvas[~np.isfinite(frame.depth_m)] = 0
+    colour = {"up": (60, 200, 60), "down": (40, 40, 230)}.get(report.label, (200, 200, 200))
+    for i, (p, q) in enumerate(stair_edges_px(frame, report)):
+        p, q = (tuple(np.clip(np.rint(x), -1e5, 1e5).astype(int).tolist()) for x in (p, q))
+        cv2.line(canvas, p, q, colour, 4 if i == 0 else 2, cv2.LINE_AA)
+    s = report.stairs
+    text = "no stairs" if s is None else f"stairs {s.direction}"
+    if s is not None and s.num_steps is not None:
+        text += f", {s.num_steps} steps"
+    if s is not None and s.first_step is not None:
+        text += f", {s.first_step.distance_m:.2f} m"
+    if s is not None and s.riser_height_m is not None:
+        text += f", riser {100 * s.riser_height_m:.1f} cm"
+    if report.confidence is not None:
+        text += f" ({report.confidence:.2f})"
+    scale = canvas.shape[1] / 900
+    cv2.rectangle(canvas, (0, 0), (canvas.shape[1], int(40 * scale) + 8), (0, 0, 0), -1)
+    cv2.putText(canvas, text, (8, int(30 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                colour, max(1, int(2 * scale)), cv2.LINE_AA)
+    return canvas
+
+
+class OverlaySink:
+    """Overlay pictures (:func:`overlay_image`) as an MP4 video (``path`` ending in
+    ``.mp4``, ``fps`` frames a second, every picture at the first one's size) or as PNG
+    files ``<index>.png`` in the folder ``path``."""
+
+    def __init__(self, path, fps: float = 30.0):
+        self.path = Path(path)
+        self.fps = fps
+        self._video = None
+        self._size = None
+        if self.path.suffix.lower() != ".mp4":
+            self.path.mkdir(parents=True, exist_ok=True)
+
+    def write(self, frame: Frame, report: StairReport) -> None:
+        import cv2
+
+        picture = overlay_image(frame, report)
+        if self.path.suffix.lower() != ".mp4":
+            cv2.imwrite(str(self.path / f"{frame.index:06d}.png"), picture)
+            return
+        if self._video is None:
+            self._size = (picture.shape[1], picture.shape[0])
+            self._video = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"),
+                                          self.fps, self._size)
+            if not self._video.isOpened():
+                raise OSError(f"{self.path}: OpenCV cannot write an MP4 video here")
+        if (picture.shape[1], picture.shape[0]) != self._size:
+            picture = cv2.resize(picture, self._size)
+        self._video.write(picture)
+
+    def close(self) -> None:
+        if self._video is not None:
+            self._video.release()

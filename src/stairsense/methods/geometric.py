@@ -240,7 +240,9 @@ class GeometricDetector:
                                              r.stairs.num_steps, -reports.index(r)))
         report.timing_ms = clock.finish()
         report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
-                        "hypothesis": report.extra["hypothesis"]}
+                        "hypothesis": report.extra["hypothesis"],
+                        "gravity_camera": _rounded(-up / np.linalg.norm(up)),
+                        "edges_floor_m": report.extra["edges_floor_m"]}
         return report
 
     # ------------------------------------------------------------------ levels and floor
@@ -636,13 +638,22 @@ class GeometricDetector:
                                  rise_m=steps[0].rise_m),
             steps=steps)
         confidence = _confidence(n, rise, run, edges)
+        side = np.array([-travel[1], travel[0]])
+        edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)] + [sign * i * rise]
+                       for lat in e.lateral_m] for i, e in enumerate(edges)]
         return StairReport(label=direction, method=self.name, stairs=stairs,
                            confidence=confidence, source=frame.source or None,
                            frame=frame.index, camera_height_m=float(camera_height),
-                           extra={"hypothesis": model["hypothesis"]})
+                           extra={"hypothesis": model["hypothesis"],
+                                  "edges_floor_m": _rounded(edge_lines)})
 
 
 # ---------------------------------------------------------------------- small helpers
+def _rounded(values, digits: int = 4):
+    """Nested lists of floats (from arrays too), rounded for the report's JSON."""
+    return np.round(np.asarray(values, dtype=float), digits).tolist()
+
+
 def _histogram_peaks(z: np.ndarray, bin_m: float, sigma_bins: float, min_count: float,
                      min_separation_m: float) -> np.ndarray:
     """Heights (m) of the peaks of a smoothed histogram of ``z``, highest count first
