@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Developer entry point: sets up what stairsense needs, then runs one job.
 #
-#   ./dev.sh demo        render a small synthetic stair data set into out/demo, detect and score
+#   ./dev.sh demo        the main job on built-in data (stairsense demo --out out/demo)
 #   ./dev.sh test [ARGS] run the whole test suite (ARGS go to pytest)
 #
 # Setup, each step only when needed: Debian packages (python3, python3-venv and the shared
@@ -98,14 +98,7 @@ main() {
   setup_venv
   case "$command" in
     demo)
-      rm -rf out/demo
-      "$VENV/bin/stairsense" sim --out out/demo --n 24 --seed 0
-      echo
-      "$VENV/bin/stairsense" eval --data out/demo --methods geometric,hough-profile
-      echo
-      echo "The frames are in $PWD/out/demo/ (<stem>.depth.png, .color.png, .camera.json,"
-      echo ".truth.json, .labels.png per frame; dataset.json lists them). Detect stairs in one:"
-      echo "  $VENV/bin/stairsense detect out/demo/mixed_00000.depth.png"
+      "$VENV/bin/stairsense" demo --out out/demo
       ;;
     test)
       "$VENV/bin/python" -m pytest "$@"

@@ -149,3 +149,18 @@ def test_drawn_edges_lie_on_the_stairs():
             assert np.any(window >= LABEL_RISER_BASE + 1), (sim.frame.index, u, v)
         checked += 1
     assert checked >= 6
+
+
+def test_demo_writes_reports_and_overlays(tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--n", "3", "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "| walk-up " in printed and "| walk-down " in printed
+    assert "| zhao_0001.depth.png " in printed and "ATTRIBUTION.md" in printed
+    for part in ("walk-up", "walk-down"):
+        lines = (out / f"{part}.jsonl").read_text().splitlines()
+        assert [json.loads(line)["frame"] for line in lines] == [0, 1, 2]
+        assert (out / f"{part}.mp4").stat().st_size > 0
+    real = [json.loads(line) for line in (out / "real.jsonl").read_text().splitlines()]
+    assert [r["label"] for r in real] == ["up", "up", "none"]  # Zhao's stairs; PCL's office
+    assert len(list((out / "real").glob("*.png"))) == 3

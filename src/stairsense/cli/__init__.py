@@ -17,10 +17,10 @@ import sys
 from collections.abc import Sequence
 
 from stairsense import __version__
-from stairsense.cli import bench, detect, evaluate, info, run, sim, train
+from stairsense.cli import bench, demo, detect, evaluate, info, run, sim, train
 
 PROG = "stairsense"
-COMMANDS = (sim, info, detect, run, evaluate, bench, train)
+COMMANDS = (demo, sim, info, detect, run, evaluate, bench, train)
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE = 0, 1, 2
 
 

@@ -75,33 +75,48 @@ def run(args: argparse.Namespace) -> int:
     reports, summary = JsonlSink(stream), SummarySink()
     sinks = [reports, summary] + ([OverlaySink(args.overlay)] if args.overlay else [])
     progress = not args.no_progress and sys.stderr.isatty()
-    start, interrupted = time.perf_counter(), False
     try:
-        with tqdm(total=source.frames_total, desc=args.method, unit="frame", file=sys.stderr,
+        interrupted, elapsed = process(detector, source, sinks, source.frames_total,
+                                       f"{args.method} on {source.name}", progress)
+    finally:
+        if stream is not sys.stdout:
+            stream.close()
+    done = summary.summary()
+    done.update({"source": source.name, "method": args.method,
+                 "frames_per_s": done["frames"] / elapsed if elapsed > 0 else None,
+                 "interrupted": interrupted})
+    if args.out is not None:
+        write_json(args.out / SUMMARY_FILE, done)
+        print(f"reports: {args.out / REPORTS_FILE}; summary: {args.out / SUMMARY_FILE}",
+              file=sys.stderr)
+    return 130 if interrupted else 0
+
+
+def process(detector, frames, sinks, total: int | None, desc: str,
+            progress: bool) -> tuple[bool, float]:
+    """Detect on every frame of ``frames`` and give each report to every sink, in frame
+    order; the sinks are closed at the end, also after an error or Ctrl-C, and a one-line
+    account plus the summary table of any :class:`SummarySink` goes to stderr. Returns
+    (interrupted by Ctrl-C, seconds taken); an InputError of a frame propagates after."""
+    start, interrupted, count = time.perf_counter(), False, 0
+    try:
+        with tqdm(total=total, desc=desc, unit="frame", file=sys.stderr,
                   disable=not progress) as bar:
-            for frame in source:
+            for frame in frames:
                 report = detector.detect(frame)
                 for sink in sinks:
                     sink.write(frame, report)
+                count += 1
                 bar.update(1)
     except KeyboardInterrupt:
         interrupted = True
     finally:
         for sink in sinks:
             sink.close()
-        if stream is not sys.stdout:
-            stream.close()
         elapsed = time.perf_counter() - start
-        done = summary.summary()
-        done.update({"source": source.name, "method": args.method,
-                     "frames_per_s": done["frames"] / elapsed if elapsed > 0 else None,
-                     "interrupted": interrupted})
-        if args.out is not None:
-            write_json(args.out / SUMMARY_FILE, done)
-        print(f"{args.method} on {source.name}: {done['frames']} frames in {elapsed:.1f} s"
+        print(f"{desc}: {count} frames in {elapsed:.1f} s"
               f"{' (interrupted)' if interrupted else ''}", file=sys.stderr)
-        print(summary.table(), file=sys.stderr)
-        if args.out is not None:
-            print(f"reports: {args.out / REPORTS_FILE}; summary: {args.out / SUMMARY_FILE}",
-                  file=sys.stderr)
-    return 130 if interrupted else 0
+        for sink in sinks:
+            if isinstance(sink, SummarySink):
+                print(sink.table(), file=sys.stderr)
+    return interrupted, elapsed
