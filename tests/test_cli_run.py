@@ -161,6 +161,7 @@ def test_demo_writes_reports_and_overlays(tmp_path, capsys):
         lines = (out / f"{part}.jsonl").read_text().splitlines()
         assert [json.loads(line)["frame"] for line in lines] == [0, 1, 2]
         assert (out / f"{part}.mp4").stat().st_size > 0
+        assert (out / f"{part}.mcap").stat().st_size > 0
     real = [json.loads(line) for line in (out / "real.jsonl").read_text().splitlines()]
     assert [r["label"] for r in real] == ["up", "up", "none"]  # Zhao's stairs; PCL's office
     assert len(list((out / "real").glob("*.png"))) == 3

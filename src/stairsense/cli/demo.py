@@ -2,13 +2,15 @@
 walk towards and up a staircase, a walk towards a descending one (30 fps, the D435 sensor
 model, exact truth), and the real sample frames the package ships (see
 ``stairsense/data/samples/ATTRIBUTION.md``). Prints a results table and writes, into
-``--out``, the reports (``<part>.jsonl``) and overlay videos (``<part>.mp4``; the real
-frames as PNG pictures in ``real/``).
+``--out``, the reports (``<part>.jsonl``), overlay videos (``<part>.mp4``; the real
+frames as PNG pictures in ``real/``) and MCAP files for Foxglove (``<part>.mcap``, with
+the foxglove extra).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 from pathlib import Path
 
@@ -78,11 +80,25 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     progress = not args.no_progress and sys.stderr.isatty()
     walk_rows, outputs = [], []
+    from stairsense.io.foxglove_mcap import McapSink
+
+    with_mcap = importlib.util.find_spec("foxglove") is not None
+    if not with_mcap:
+        print("no MCAP files: they need the foxglove extra (pip install "
+              "'stairsense[foxglove]')", file=sys.stderr)
+
+    def mcap(part: str) -> list:
+        if not with_mcap:
+            return []
+        outputs.append(args.out / f"{part}.mcap")
+        return [McapSink(args.out / f"{part}.mcap")]
+
     for part in WALKS:
         truths: list = []
         recorder = _Recorder(truths)
         with open(args.out / f"{part}.jsonl", "w", encoding="utf-8") as stream:
-            sinks = [JsonlSink(stream), OverlaySink(args.out / f"{part}.mp4"), recorder]
+            sinks = [JsonlSink(stream), OverlaySink(args.out / f"{part}.mp4"), recorder,
+                     *mcap(part)]
             interrupted, _ = process(detector, _walk_frames(part, args.n, args.seed, truths),
                                      sinks, args.n, f"{args.method} on sim:{part}", progress)
         if interrupted:
@@ -92,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     real = FileSource([(p, None) for p in sample_paths()], name="real samples")
     recorder = _Recorder(None)
     with open(args.out / "real.jsonl", "w", encoding="utf-8") as stream:
-        sinks = [JsonlSink(stream), OverlaySink(args.out / "real"), recorder]
+        sinks = [JsonlSink(stream), OverlaySink(args.out / "real"), recorder, *mcap("real")]
         interrupted, _ = process(detector, real, sinks, real.frames_total,
                                  f"{args.method} on the real samples", progress)
     if interrupted:

@@ -12,7 +12,8 @@ A file that cannot be read stops the run with one line on stderr and exit code 2
 stops it with exit code 130; either way the reports written so far stay intact and the
 summary is printed. ``--out DIR`` also writes ``summary.json``; ``--overlay FILE`` writes
 the colour (or depth) image of each frame with the step edges, label, steps, distance and
-riser drawn on it, as an MP4 video (``.mp4``) or PNG files in a folder.
+riser drawn on it, as an MP4 video (``.mp4``) or PNG files in a folder; ``--mcap FILE``
+an MCAP file for Foxglove (see :mod:`stairsense.io.foxglove_mcap`).
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"write {REPORTS_FILE} and {SUMMARY_FILE} here instead of "
                              "reports on stdout (created if missing)")
+    parser.add_argument("--mcap", type=Path, metavar="FILE",
+                        help="write an MCAP file for Foxglove: depth, colour, point cloud, "
+                             "the stair model in 3-D, the reports (needs the viz extra)")
     parser.add_argument("--overlay", type=Path, metavar="FILE",
                         help="write overlay pictures: a .mp4 video, or PNG files in a folder")
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
@@ -74,6 +78,10 @@ def run(args: argparse.Namespace) -> int:
         stream = sys.stdout
     reports, summary = JsonlSink(stream), SummarySink()
     sinks = [reports, summary] + ([OverlaySink(args.overlay)] if args.overlay else [])
+    if args.mcap is not None:
+        from stairsense.io.foxglove_mcap import McapSink
+
+        sinks.append(McapSink(args.mcap))
     progress = not args.no_progress and sys.stderr.isatty()
     try:
         interrupted, elapsed = process(detector, source, sinks, source.frames_total,
