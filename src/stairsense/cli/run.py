@@ -13,7 +13,8 @@ stops it with exit code 130; either way the reports written so far stay intact a
 summary is printed. ``--out DIR`` also writes ``summary.json``; ``--overlay FILE`` writes
 the colour (or depth) image of each frame with the step edges, label, steps, distance and
 riser drawn on it, as an MP4 video (``.mp4``) or PNG files in a folder; ``--mcap FILE``
-an MCAP file for Foxglove (see :mod:`stairsense.io.foxglove_mcap`).
+an MCAP file for Foxglove (see :mod:`stairsense.io.foxglove_mcap`); ``--rrd FILE`` a Rerun
+recording (:mod:`stairsense.io.rerun_rrd`).
 """
 
 from __future__ import annotations
@@ -52,6 +53,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mcap", type=Path, metavar="FILE",
                         help="write an MCAP file for Foxglove: depth, colour, point cloud, "
                              "the stair model in 3-D, the reports (needs the viz extra)")
+    parser.add_argument("--rrd", type=Path, metavar="FILE",
+                        help="write a Rerun recording with the same content (needs the rerun "
+                             "extra)")
     parser.add_argument("--overlay", type=Path, metavar="FILE",
                         help="write overlay pictures: a .mp4 video, or PNG files in a folder")
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
@@ -82,6 +86,10 @@ def run(args: argparse.Namespace) -> int:
         from stairsense.io.foxglove_mcap import McapSink
 
         sinks.append(McapSink(args.mcap))
+    if args.rrd is not None:
+        from stairsense.io.rerun_rrd import RerunSink
+
+        sinks.append(RerunSink(args.rrd))
     progress = not args.no_progress and sys.stderr.isatty()
     try:
         interrupted, elapsed = process(detector, source, sinks, source.frames_total,

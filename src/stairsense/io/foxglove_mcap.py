@@ -20,10 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from stairsense.io.sinks import report_line
+from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
 from stairsense.types import Frame, StairReport
-
-FPS_WITHOUT_TIMESTAMPS = 30.0
 
 
 def _foxglove():
@@ -57,9 +55,7 @@ class McapSink:
 
     def write(self, frame: Frame, report: StairReport) -> None:
         m = self._m
-        seconds = (frame.timestamp_s if frame.timestamp_s > 0
-                   else frame.index / FPS_WITHOUT_TIMESTAMPS)
-        t_ns = round(float(seconds) * 1e9)
+        t_ns = round(frame_time_s(frame) * 1e9)
         stamp = m.Timestamp(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
         if frame.is_organized:
             self._write_images(frame, stamp, t_ns)
@@ -107,7 +103,7 @@ class McapSink:
             self._tf.log(m.FrameTransform(timestamp=stamp, parent_frame_id="floor",
                                           child_frame_id="camera", translation=translation,
                                           rotation=rotation), log_time=t_ns)
-        edges = np.asarray(report.extra.get("edges_floor_m") or np.zeros((0, 2, 3)), float)
+        edges = stair_edges_floor_m(report)
         colour = {"up": m.Color(r=0.2, g=0.8, b=0.2, a=1.0),
                   "down": m.Color(r=0.9, g=0.15, b=0.15, a=1.0)}.get(
             report.label, m.Color(r=0.8, g=0.8, b=0.8, a=1.0))

@@ -26,6 +26,16 @@ class Sink(Protocol):
     def close(self) -> None: ...
 
 
+FPS_WITHOUT_TIMESTAMPS = 30.0
+
+
+def frame_time_s(frame: Frame) -> float:
+    """The time a viewer shows a frame at: its timestamp, or ``index / 30`` s for sources
+    without timestamps (files)."""
+    return float(frame.timestamp_s if frame.timestamp_s > 0
+                 else frame.index / FPS_WITHOUT_TIMESTAMPS)
+
+
 def report_line(report: StairReport) -> str:
     """A report as one compact JSON line (no newline)."""
     return json.dumps(report.to_dict(), separators=(",", ":"))
@@ -100,6 +110,13 @@ class SummarySink:
         return markdown_table(["run summary", "value"], rows)
 
 
+def stair_edges_floor_m(report: StairReport) -> np.ndarray:
+    """(N, 2, 3) end points (floor frame, m) of the report's step edges, first step first
+    (its ``extra.edges_floor_m``; none for the classifier methods)."""
+    edges = report.extra.get("edges_floor_m")
+    return np.asarray(edges, float).reshape(-1, 2, 3) if edges else np.zeros((0, 2, 3))
+
+
 def stair_edges_px(frame: Frame, report: StairReport) -> list[np.ndarray]:
     """The report's step edges as (2, 2) pixel end points in ``frame``'s image (first step
     first), from its ``extra`` ``edges_floor_m`` (floor-frame end points), ``gravity_camera``
@@ -107,11 +124,12 @@ def stair_edges_px(frame: Frame, report: StairReport) -> list[np.ndarray]:
     from stairsense.geometry.frames import floor_from_camera_rotation, floor_to_camera
     from stairsense.geometry.pointcloud import project_points
 
-    edges, gravity = report.extra.get("edges_floor_m"), report.extra.get("gravity_camera")
-    if not edges or gravity is None or report.camera_height_m is None or not frame.is_organized:
+    edges, gravity = stair_edges_floor_m(report), report.extra.get("gravity_camera")
+    if not len(edges) or gravity is None or report.camera_height_m is None \
+            or not frame.is_organized:
         return []
     rotation = floor_from_camera_rotation(gravity)
-    cam = floor_to_camera(np.asarray(edges, dtype=float), rotation, report.camera_height_m)
+    cam = floor_to_camera(edges, rotation, report.camera_height_m)
     return [uv for uv in project_points(cam, frame.intrinsics) if np.all(np.isfinite(uv))]
 
 

@@ -1,0 +1,75 @@
+"""A Rerun recording sink (rerun-sdk, the ``rerun`` extra): the same content as the MCAP
+sink, as a ``.rrd`` file for the Rerun viewer. Per frame (timelines ``frame``, the frame
+number, and ``time``, its timestamp or ``index / 30`` s):
+
+- ``world`` is the SPEC floor frame (z up); ``world/camera`` the camera, placed by the
+  report's gravity and camera height where it gives them;
+- ``world/camera/image``: the pinhole camera, with ``depth`` (metres) and ``color``;
+- ``world/camera/points``: every ``point_step``-th pixel as 3-D points, camera frame;
+- ``world/stairs``: the step edges as line strips in the floor frame (first step first);
+- ``report``: the SPEC report as JSON text.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
+from stairsense.types import Frame, StairReport
+
+
+def _rerun():
+    try:
+        import rerun
+    except ImportError:
+        raise ImportError("Rerun output needs rerun-sdk: pip install 'stairsense[rerun]'") \
+            from None
+    return rerun
+
+
+class RerunSink:
+    """Frames and reports into the Rerun recording file ``path`` (overwritten)."""
+
+    def __init__(self, path, point_step: int = 4):
+        rr = self._rr = _rerun()
+        self.path = Path(path)
+        self.point_step = point_step
+        self._rec = rr.RecordingStream("stairsense")
+        self._rec.save(str(self.path))
+        self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+    def write(self, frame: Frame, report: StairReport) -> None:
+        from stairsense.geometry.frames import floor_from_camera_rotation
+        from stairsense.geometry.pointcloud import depth_to_points
+
+        rr, rec = self._rr, self._rec
+        rec.set_time("frame", sequence=frame.index)
+        rec.set_time("time", duration=frame_time_s(frame))
+        gravity, height = report.extra.get("gravity_camera"), report.camera_height_m
+        if gravity is not None and height is not None:
+            rec.log("world/camera", rr.Transform3D(translation=[0.0, 0.0, height],
+                                                   mat3x3=floor_from_camera_rotation(gravity)))
+        if frame.is_organized:
+            k = frame.intrinsics
+            rec.log("world/camera/image", rr.Pinhole(
+                image_from_camera=k.matrix, resolution=[k.width, k.height],
+                camera_xyz=rr.ViewCoordinates.RDF))
+            rec.log("world/camera/image/depth",
+                    rr.DepthImage(np.nan_to_num(frame.depth_m, nan=0.0), meter=1.0))
+            if frame.color is not None:
+                rec.log("world/camera/image/color", rr.Image(frame.color))
+            s = self.point_step
+            points = depth_to_points(frame.depth_m, k)[::s, ::s].reshape(-1, 3)
+            rec.log("world/camera/points", rr.Points3D(points[np.isfinite(points[:, 2])]))
+        edges = stair_edges_floor_m(report)
+        colour = {"up": (50, 200, 50), "down": (230, 40, 40)}.get(report.label, (200, 200, 200))
+        rec.log("world/stairs", rr.LineStrips3D(edges, colors=[colour] * len(edges),
+                                                radii=[0.02 if i == 0 else 0.01
+                                                       for i in range(len(edges))]))
+        rec.log("report", rr.TextDocument(report_line(report), media_type="text/plain"))
+
+    def close(self) -> None:
+        self._rec.flush()
+        self._rec.disconnect()
