@@ -1,7 +1,9 @@
 """Run a detection method over a source of frames: one SPEC report per frame, in frame
 order, on stdout (or ``--out DIR``/reports.jsonl); progress and a summary on stderr.
 
-SOURCE is a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
+SOURCE is ``realsense[:SERIAL]`` (a live camera: depth, colour aligned to depth and the
+accelerometer; ``--rs-mode``, ``--rs-filters``, ``--no-color``), a RealSense recording
+(``.bag``, ``.db3``, played back by librealsense as fast as it is read), a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
 file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``; topics found by type or given
 with ``--depth-topic``, ``--info-topic``, ``--imu-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
 ``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
@@ -28,6 +30,7 @@ from tqdm import tqdm
 
 from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
 from stairsense.cli.sim import int_at_least
+from stairsense.errors import InputError
 from stairsense.io._files import write_json
 from stairsense.io.sinks import JsonlSink, OverlaySink, SummarySink
 from stairsense.io.sources import open_source
@@ -40,8 +43,8 @@ REPORTS_FILE, SUMMARY_FILE = "reports.jsonl", "summary.json"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("source", metavar="SOURCE",
-                        help="a ROS 2 bag, a folder, an input list (.txt/.list), a frame "
-                             "file, or sim:PRESET")
+                        help="realsense[:SERIAL], a .bag/.db3 recording, a ROS 2 bag, a "
+                             "folder, an input list (.txt/.list), a frame file, or sim:PRESET")
     parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
                         help=f"detection method (default {DEFAULT_METHOD})")
     add_model_argument(parser)
@@ -61,6 +64,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
                         help=f"frames of a sim: source (default {DEFAULT_SIM_FRAMES})")
     parser.add_argument("--seed", type=int, default=0, help="seed of a sim: source (default 0)")
+    parser.add_argument("--rs-mode", default="848x480@30", metavar="WxH@FPS",
+                        help="live RealSense stream mode (default 848x480@30, the D435i's "
+                             "recommended depth mode)")
+    parser.add_argument("--rs-filters", default="", metavar="NAME[,NAME...]",
+                        help="RealSense post-processing on the depth: decimation, spatial, "
+                             "temporal, hole-filling (default none)")
+    parser.add_argument("--no-color", action="store_true",
+                        help="live RealSense: no colour stream")
     for name in ("depth", "info", "imu"):
         kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu"}[name]
         parser.add_argument(f"--{name}-topic", metavar="TOPIC",
@@ -69,12 +80,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="no progress bar (default: shown when stderr is a terminal)")
 
 
+def realsense_options(args: argparse.Namespace) -> dict:
+    """RealSenseSource options from ``--rs-mode``, ``--rs-filters`` and ``--no-color``."""
+    try:
+        size, fps = args.rs_mode.split("@")
+        width, height = (int(v) for v in size.lower().split("x"))
+        fps = int(fps)
+    except ValueError:
+        raise InputError(f"expected WIDTHxHEIGHT@FPS, got {args.rs_mode!r}", "--rs-mode") \
+            from None
+    filters = [f.strip() for f in args.rs_filters.split(",") if f.strip()]
+    return {"width": width, "height": height, "fps": fps, "color": not args.no_color,
+            "filters": filters}
+
+
 def run(args: argparse.Namespace) -> int:
     detector = build_detectors([args.method], args.model)[args.method]
     topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu")
               if getattr(args, f"{k}_topic") is not None}
     source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
-                         topics=topics)
+                         topics=topics, realsense=realsense_options(args))
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         stream = open(args.out / REPORTS_FILE, "w", encoding="utf-8")  # noqa: SIM115

@@ -8,6 +8,8 @@ order, numbered from 0, and says how many it holds when it knows.
   (needs the ``sim`` extra).
 - :class:`stairsense.io.ros2bag.Ros2BagSource`: depth images of a ROS 2 bag (``ros``
   extra).
+- :class:`stairsense.io.realsense.RealSenseSource`: a live RealSense camera, or its
+  ``.bag`` / ``.db3`` recordings (``realsense`` extra).
 
 :func:`open_source` turns a SOURCE argument of ``stairsense run`` into one of them.
 """
@@ -141,25 +143,42 @@ class SimSource:
 
 
 def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 0,
-                sim_camera: str | None = None, topics: dict | None = None) -> Source:
+                sim_camera: str | None = None, topics: dict | None = None,
+                realsense: dict | None = None) -> Source:
     """The source a ``stairsense run`` SOURCE names: ``sim:PRESET`` (``n`` frames of seed
-    ``seed``, camera preset ``sim_camera``), a ROS 2 bag (a rosbag2 folder, an ``.mcap``
-    or ``.db3`` file; ``topics``: ``depth_topic`` / ``info_topic`` / ``imu_topic`` where
-    given), a folder, an input list file (``.txt`` / ``.list``) or one frame file.
+    ``seed``, camera preset ``sim_camera``), ``realsense[:SERIAL]`` (a live camera) or a
+    RealSense recording (``.bag``, ``.db3``; ``realsense``: RealSenseSource options), a ROS
+    2 bag (a rosbag2 folder, an ``.mcap`` or ``.db3`` file; ``topics``: ``depth_topic`` /
+    ``info_topic`` / ``imu_topic`` where given), a folder, an input list file (``.txt`` /
+    ``.list``) or one frame file.
     ``camera``: the camera JSON of file inputs that have none beside them. InputError
     naming the source when it is none of these."""
+    from stairsense.io.realsense import (
+        LIVE,
+        RECORDING_SUFFIXES,
+        RealSenseSource,
+        is_librealsense_recording,
+    )
     from stairsense.io.ros2bag import Ros2BagSource, is_ros2_bag
 
     if spec.startswith(SIM_PREFIX):
         return SimSource(spec[len(SIM_PREFIX):], n, seed, sim_camera)
+    if spec == LIVE or spec.startswith(LIVE + ":"):
+        return RealSenseSource(serial=spec[len(LIVE) + 1:] or None, **(realsense or {}))
     path = Path(spec)
+    # A .db3 is a librealsense recording or a ROS 2 bag (realsense-ros): try the one, then
+    # the other; the source's name says which it was.
+    if (path.is_file() and path.suffix.lower() in RECORDING_SUFFIXES
+            and (path.suffix.lower() == ".bag" or is_librealsense_recording(path))):
+        return RealSenseSource(recording=path, **(realsense or {}))
     if is_ros2_bag(path):
         return Ros2BagSource(path, **(topics or {}))
     if path.is_dir():
         return FileSource.from_folder(path, camera)
     if not path.exists():
-        raise InputError("no such file or folder (a SOURCE is a folder, an input list, a "
-                         "frame file or sim:PRESET)", path)
+        raise InputError("no such file or folder (a SOURCE is realsense[:SERIAL], a "
+                         "recording or ROS 2 bag, a folder, an input list, a frame file or "
+                         "sim:PRESET)", path)
     if path.suffix.lower() in LIST_SUFFIXES:
         return FileSource(read_input_list(path), camera, name=f"list {path}")
     return FileSource([(path, None)], camera, name=str(path))
