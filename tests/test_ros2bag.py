@@ -18,6 +18,7 @@ from stairsense.io.ros2bag import Ros2BagSource
 TYPESTORE = get_typestore(Stores.ROS2_HUMBLE)
 T = TYPESTORE.types
 DEPTH, INFO, IMU = "/camera/depth/image_rect_raw", "/camera/depth/camera_info", "/camera/imu"
+COLOR = "/camera/color/image_raw"
 
 
 def header(k: int):
@@ -34,6 +35,14 @@ def depth_message(depth_m: np.ndarray, k: int, encoding: str):
     return T["sensor_msgs/msg/Image"](header=header(k), height=h, width=w, encoding=encoding,
                                       is_bigendian=0, step=w * raw.itemsize,
                                       data=raw.view(np.uint8).reshape(-1))
+
+
+def color_message(rgb: np.ndarray, k: int, encoding: str = "rgb8"):
+    h, w, _ = rgb.shape
+    pixels = rgb if encoding == "rgb8" else rgb[..., ::-1]
+    return T["sensor_msgs/msg/Image"](header=header(k), height=h, width=w, encoding=encoding,
+                                      is_bigendian=0, step=3 * w,
+                                      data=np.ascontiguousarray(pixels).reshape(-1))
 
 
 def info_message(camera, k: int):
@@ -56,12 +65,13 @@ def imu_message(gravity, k: int):
 
 
 def write_bag(path, frames, storage=StoragePlugin.SQLITE3, encoding="16UC1", info=True,
-              imu=True):
-    """A rosbag2 bag of ``frames``: CameraInfo and Imu before each depth Image."""
+              imu=True, color_encoding="rgb8"):
+    """A rosbag2 bag of ``frames``: CameraInfo, Imu and colour before each depth Image."""
     with Writer(path, version=9, storage_plugin=storage) as writer:
         c_depth = writer.add_connection(DEPTH, "sensor_msgs/msg/Image", typestore=TYPESTORE)
         c_info = writer.add_connection(INFO, "sensor_msgs/msg/CameraInfo", typestore=TYPESTORE)
         c_imu = writer.add_connection(IMU, "sensor_msgs/msg/Imu", typestore=TYPESTORE)
+        c_color = writer.add_connection(COLOR, "sensor_msgs/msg/Image", typestore=TYPESTORE)
         for k, frame in enumerate(frames):
             t = 1_000_000_000 + k * 33_333_333
             if info:
@@ -70,6 +80,9 @@ def write_bag(path, frames, storage=StoragePlugin.SQLITE3, encoding="16UC1", inf
             if imu and frame.gravity is not None:
                 writer.write(c_imu, t + 1, TYPESTORE.serialize_cdr(
                     imu_message(frame.gravity, k), "sensor_msgs/msg/Imu"))
+            if frame.color is not None:
+                writer.write(c_color, t + 1, TYPESTORE.serialize_cdr(
+                    color_message(frame.color, k, color_encoding), "sensor_msgs/msg/Image"))
             writer.write(c_depth, t + 2, TYPESTORE.serialize_cdr(
                 depth_message(frame.depth_m, k, encoding), "sensor_msgs/msg/Image"))
     return path
@@ -82,12 +95,13 @@ def frames(sim_dataset):
     return frames
 
 
-@pytest.mark.parametrize("storage, encoding", [(StoragePlugin.SQLITE3, "16UC1"),
-                                               (StoragePlugin.MCAP, "32FC1")])
-def test_bag_frames_match_the_originals(tmp_path, frames, storage, encoding):
-    bag = write_bag(tmp_path / "bag", frames, storage, encoding)
+@pytest.mark.parametrize("storage, encoding, color_encoding", [
+    (StoragePlugin.SQLITE3, "16UC1", "rgb8"), (StoragePlugin.MCAP, "32FC1", "bgr8")])
+def test_bag_frames_match_the_originals(tmp_path, frames, storage, encoding, color_encoding):
+    bag = write_bag(tmp_path / "bag", frames, storage, encoding, color_encoding=color_encoding)
     source = Ros2BagSource(bag)
-    assert (source.depth_topic, source.info_topic, source.imu_topic) == (DEPTH, INFO, IMU)
+    assert (source.depth_topic, source.info_topic, source.imu_topic, source.color_topic) == (
+        DEPTH, INFO, IMU, COLOR)
     assert source.frames_total == len(frames)
     read = list(source)
     assert [f.index for f in read] == list(range(len(frames)))
@@ -95,6 +109,7 @@ def test_bag_frames_match_the_originals(tmp_path, frames, storage, encoding):
         assert got.intrinsics.fx == pytest.approx(original.intrinsics.fx)
         assert got.intrinsics.cy == pytest.approx(original.intrinsics.cy)
         np.testing.assert_allclose(got.depth_m, original.depth_m, atol=6e-4, equal_nan=True)
+        np.testing.assert_array_equal(got.color, original.color)  # registered RGB
         if original.gravity is not None:
             np.testing.assert_allclose(got.gravity, original.gravity, atol=1e-9)
     assert read[1].timestamp_s == pytest.approx(100 + 1 / 30, abs=1e-6)

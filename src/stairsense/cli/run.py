@@ -72,8 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "temporal, hole-filling (default none)")
     parser.add_argument("--no-color", action="store_true",
                         help="live RealSense: no colour stream")
-    for name in ("depth", "info", "imu"):
-        kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu"}[name]
+    for name in ("depth", "info", "imu", "color"):
+        kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu",
+                "color": "the colour Image"}[name]
         parser.add_argument(f"--{name}-topic", metavar="TOPIC",
                             help=f"ROS 2 bag: {kind} topic (default: found by type)")
     parser.add_argument("--no-progress", action="store_true",
@@ -96,7 +97,7 @@ def realsense_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     detector = build_detectors([args.method], args.model)[args.method]
-    topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu")
+    topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu", "color")
               if getattr(args, f"{k}_topic") is not None}
     source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
                          topics=topics, realsense=realsense_options(args))

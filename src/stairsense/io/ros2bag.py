@@ -7,9 +7,11 @@ with the latest ``sensor_msgs/msg/CameraInfo`` before each image (intrinsics fro
 and, when the bag has one, the latest ``sensor_msgs/msg/Imu``: gravity is the opposite
 of its ``linear_acceleration`` (an accelerometer at rest reads +g upwards), taken in the
 camera frame (as in a RealSense's IMU optical frame, which is aligned with its depth
-optical frame). Topics not given are found by type (an Image topic of a depth encoding,
-preferring names with "depth"; the CameraInfo topic of the same namespace; any Imu,
-preferring "accel").
+optical frame), and the latest rgb8 / bgr8 ``Image`` of the depth image's size as its
+registered colour (e.g. realsense-ros with ``align_depth``). Topics not given are found by
+type (an Image topic of a depth encoding, preferring names with "depth"; the CameraInfo
+topic of the same namespace; any Imu, preferring "accel"; a colour Image, preferring
+"color").
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from stairsense.types import CameraIntrinsics, Frame
 IMAGE, CAMERA_INFO, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/Imu"
 DEPTH_ENCODINGS = {"16UC1": (np.uint16, 0.001), "mono16": (np.uint16, 0.001),
                    "32FC1": (np.float32, 1.0)}
+COLOR_ENCODINGS = ("rgb8", "bgr8")
 BAG_SUFFIXES = (".mcap", ".db3")
 
 
@@ -65,22 +68,41 @@ def depth_image(msg, where: str) -> tuple[np.ndarray, float]:
     return np.ascontiguousarray(rows).view(dtype).astype(dtype.newbyteorder("=")), scale
 
 
+def color_image(msg, depth_msg) -> np.ndarray | None:
+    """(H, W, 3) uint8 RGB of a colour ``Image`` (rgb8 / bgr8) registered to the depth image
+    ``depth_msg`` (same size), else None: colour of another size is not registered."""
+    if msg is None or msg.encoding not in COLOR_ENCODINGS or (msg.width, msg.height) != (
+            depth_msg.width, depth_msg.height):
+        return None
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    data = np.asarray(msg.data, dtype=np.uint8)
+    if step < 3 * w or data.size < h * step:
+        return None
+    rgb = data[: h * step].reshape(h, step)[:, : 3 * w].reshape(h, w, 3)
+    return np.ascontiguousarray(rgb[..., ::-1] if msg.encoding == "bgr8" else rgb)
+
+
 class Ros2BagSource:
     """The depth frames of a ROS 2 bag (see the module docstring), in time order."""
 
     def __init__(self, path, depth_topic: str | None = None, info_topic: str | None = None,
-                 imu_topic: str | None = None):
+                 imu_topic: str | None = None, color_topic: str | None = None):
         self.path = Path(path)
         any_reader, self._typestore = _rosbags()
         self._any_reader = any_reader
         with self._open() as reader:
             topics = {c.topic: c.msgtype for c in reader.connections if c.msgcount > 0}
-            self.depth_topic = depth_topic or self._find_depth(reader, topics)
+            encodings = self._image_encodings(reader, topics)
+            self.depth_topic = depth_topic or self._find_depth(encodings)
+            self.color_topic = color_topic or min(
+                (t for t, e in encodings.items()
+                 if e in COLOR_ENCODINGS and t != self.depth_topic),
+                key=lambda t: ("color" not in t.lower(), t), default=None)
             self.info_topic = info_topic or self._find(topics, CAMERA_INFO,
                                                       _namespace(self.depth_topic))
             self.imu_topic = imu_topic or self._find(topics, IMU, None, "accel", required=False)
             for topic, msgtype in ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
-                                   (self.imu_topic, IMU)):
+                                   (self.imu_topic, IMU), (self.color_topic, IMAGE)):
                 if topic is not None and topics.get(topic) != msgtype:
                     found = topics.get(topic)
                     raise InputError(f"topic {topic} is {'missing' if found is None else found}"
@@ -105,14 +127,18 @@ class Ros2BagSource:
         finally:
             reader.close()
 
-    def _find_depth(self, reader, topics: dict[str, str]) -> str:
-        images = [t for t, m in topics.items() if m == IMAGE]
-        depth = []
-        for connection in (c for c in reader.connections if c.topic in images):
+    @staticmethod
+    def _image_encodings(reader, topics: dict[str, str]) -> dict[str, str]:
+        """The encoding of the first message of each Image topic."""
+        encodings = {}
+        for connection in (c for c in reader.connections if topics.get(c.topic) == IMAGE):
             for _, _, raw in reader.messages(connections=[connection]):
-                if reader.deserialize(raw, IMAGE).encoding in DEPTH_ENCODINGS:
-                    depth.append(connection.topic)
+                encodings[connection.topic] = reader.deserialize(raw, IMAGE).encoding
                 break
+        return encodings
+
+    def _find_depth(self, encodings: dict[str, str]) -> str:
+        depth = [t for t, e in encodings.items() if e in DEPTH_ENCODINGS]
         if not depth:
             raise InputError(f"no {IMAGE} topic with a depth encoding "
                              f"({', '.join(DEPTH_ENCODINGS)}); give --depth-topic", self.path)
@@ -129,8 +155,8 @@ class Ros2BagSource:
         return found[0] if found else None
 
     def __iter__(self) -> Iterator[Frame]:
-        topics = {self.depth_topic, self.info_topic, self.imu_topic} - {None}
-        camera, gravity, index = None, None, 0
+        topics = {self.depth_topic, self.info_topic, self.imu_topic, self.color_topic} - {None}
+        camera, gravity, color, index = None, None, None, 0
         with self._open() as reader:
             connections = [c for c in reader.connections if c.topic in topics]
             try:
@@ -141,8 +167,10 @@ class Ros2BagSource:
                     elif connection.topic == self.imu_topic:
                         a = msg.linear_acceleration
                         gravity = -np.array([a.x, a.y, a.z], dtype=float)
+                    elif connection.topic == self.color_topic:
+                        color = msg
                     else:
-                        yield self._frame(msg, camera, gravity, index)
+                        yield self._frame(msg, camera, gravity, color, index)
                         index += 1
             except (InputError, KeyboardInterrupt):
                 raise
@@ -150,7 +178,7 @@ class Ros2BagSource:
                 raise InputError(f"broken message after frame {index} "
                                  f"({type(err).__name__}: {err})", self.path) from None
 
-    def _frame(self, msg, info, gravity, index: int) -> Frame:
+    def _frame(self, msg, info, gravity, color_msg, index: int) -> Frame:
         where = f"{self.path} ({self.depth_topic}, frame {index})"
         if info is None:
             raise InputError(f"no {self.info_topic} message before the depth image: no "
@@ -167,6 +195,6 @@ class Ros2BagSource:
             gravity = None
         stamp = msg.header.stamp
         return Frame(depth_m=depth.astype(np.float32) * np.float32(scale),
-                     intrinsics=intrinsics, gravity=gravity,
+                     intrinsics=intrinsics, gravity=gravity, color=color_image(color_msg, msg),
                      timestamp_s=stamp.sec + stamp.nanosec * 1e-9,
                      source=f"{self.path.name}:{self.depth_topic}", index=index)
