@@ -1,8 +1,10 @@
 """RealSense input through the real pyrealsense2: no camera here, and recordings that
-librealsense itself writes (a software device recorded to .db3) played back."""
+librealsense itself wrote from a software device, played back: a .db3 (librealsense 2.59,
+written by the test) and a RealSense Viewer-style .bag (librealsense 2.55, tests/data)."""
 
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -85,3 +87,20 @@ def test_run_on_a_recording_and_bad_recordings(tmp_path, frames, capsys):
     assert main(["run", str(broken), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "broken.bag" in err and len(err.strip().splitlines()) == 1
+
+
+def test_realsense_viewer_bag_plays_back(capsys):
+    """A ROS 1 ``.bag`` that librealsense 2.55 recorded (tests/data/make_realsense_bag.py):
+    three 160x120 depth frames of a known ramp."""
+    bag = Path(__file__).parent / "data" / "realsense_ramp.bag"
+    frames = list(RealSenseSource(recording=bag))
+    assert len(frames) == 3
+    y, x = np.mgrid[0:120, 0:160]
+    for k, frame in enumerate(frames):
+        assert frame.index == k
+        assert (frame.intrinsics.fx, frame.intrinsics.cx, frame.intrinsics.cy) == \
+            pytest.approx((150.0, 79.5, 59.5))
+        np.testing.assert_allclose(frame.depth_m, (800 + 10 * y + x + 100 * k) * 0.001,
+                                   rtol=1e-6)
+    assert main(["run", str(bag), "--no-progress"]) == 0
+    assert len(capsys.readouterr().out.splitlines()) == 3
