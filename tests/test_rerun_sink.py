@@ -45,3 +45,11 @@ def test_rrd_holds_frames_and_the_stair_model_where_the_detector_put_it(tmp_path
         np.testing.assert_allclose(strips, report["edges_floor_m"], atol=1e-6)
         checked += 1
     assert checked >= 2
+
+
+def test_viewer_without_a_display_is_a_clear_error(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["run", "sim:walk-up", "--n", "1", "--viewer", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--viewer: no display" in err and len(err.strip().splitlines()) == 1

@@ -59,6 +59,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rrd", type=Path, metavar="FILE",
                         help="write a Rerun recording with the same content (needs the rerun "
                              "extra)")
+    parser.add_argument("--viewer", action="store_true",
+                        help="show the run live in a Rerun viewer spawned for it (needs a "
+                             "display and the rerun extra)")
     parser.add_argument("--overlay", type=Path, metavar="FILE",
                         help="write overlay pictures: a .mp4 video, or PNG files in a folder")
     parser.add_argument("--n", type=int_at_least(1), default=DEFAULT_SIM_FRAMES, metavar="N",
@@ -112,10 +115,10 @@ def run(args: argparse.Namespace) -> int:
         from stairsense.io.foxglove_mcap import McapSink
 
         sinks.append(McapSink(args.mcap))
-    if args.rrd is not None:
+    if args.rrd is not None or args.viewer:
         from stairsense.io.rerun_rrd import RerunSink
 
-        sinks.append(RerunSink(args.rrd))
+        sinks.append(RerunSink(args.rrd, viewer=args.viewer))
     progress = not args.no_progress and sys.stderr.isatty()
     try:
         interrupted, elapsed = process(detector, source, sinks, source.frames_total,

@@ -12,10 +12,12 @@ number, and ``time``, its timestamp or ``index / 30`` s):
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
+from stairsense.errors import InputError
 from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
 from stairsense.types import Frame, StairReport
 
@@ -30,14 +32,22 @@ def _rerun():
 
 
 class RerunSink:
-    """Frames and reports into the Rerun recording file ``path`` (overwritten)."""
+    """Frames and reports into the Rerun recording file ``path`` (overwritten, when given)
+    and, with ``viewer``, live into a Rerun viewer spawned for it (needs a display)."""
 
-    def __init__(self, path, point_step: int = 4):
+    def __init__(self, path=None, point_step: int = 4, viewer: bool = False):
         rr = self._rr = _rerun()
-        self.path = Path(path)
+        self.path = None if path is None else Path(path)
         self.point_step = point_step
+        if viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise InputError("no display to show the Rerun viewer on (DISPLAY is unset); "
+                             "write a recording with --rrd FILE instead", "--viewer")
         self._rec = rr.RecordingStream("stairsense")
-        self._rec.save(str(self.path))
+        if viewer:
+            self._rec.spawn()  # the viewer, listening for gRPC; also the file below
+        sinks = ([rr.FileSink(str(self.path))] if self.path is not None else []) + \
+            ([rr.GrpcSink()] if viewer else [])
+        self._rec.set_sinks(*sinks)
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def write(self, frame: Frame, report: StairReport) -> None:
