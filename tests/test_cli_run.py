@@ -165,3 +165,21 @@ def test_demo_writes_reports_and_overlays(tmp_path, capsys):
     real = [json.loads(line) for line in (out / "real.jsonl").read_text().splitlines()]
     assert [r["label"] for r in real] == ["up", "up", "none"]  # Zhao's stairs; PCL's office
     assert len(list((out / "real").glob("*.png"))) == 3
+
+
+def test_live_sources_print_a_status_line(monkeypatch, capsys):
+    """A source of unknown length (a live camera) reports its progress on stderr."""
+    from stairsense.cli import run as run_command
+    from stairsense.io.sinks import SummarySink
+    from stairsense.methods import get_detector
+    from stairsense.sim.generate import iter_frames
+
+    monkeypatch.setattr(run_command, "STATUS_EVERY_S", 0.0)
+    frames = (sim.frame for sim in iter_frames(0, 3, "walk-up"))
+    interrupted, _ = run_command.process(get_detector("geometric"), frames, [SummarySink()],
+                                         None, "live", progress=False)
+    err = capsys.readouterr().err
+    assert not interrupted
+    assert [line.split(",")[0] for line in err.splitlines() if "frames/s" in line] == [
+        "live: 1 frames", "live: 2 frames", "live: 3 frames"]
+    assert "latest stairs up at" in err or "latest no stairs" in err

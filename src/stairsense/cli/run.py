@@ -137,13 +137,28 @@ def run(args: argparse.Namespace) -> int:
     return 130 if interrupted else 0
 
 
+STATUS_EVERY_S = 5.0
+
+
+def status_line(desc: str, count: int, elapsed_s: float, report) -> str:
+    """A live source's status: frames so far, their rate, and the latest report."""
+    s = report.stairs
+    latest = "no stairs" if s is None else f"stairs {s.direction}"
+    if s is not None and s.first_step is not None:
+        latest += f" at {s.first_step.distance_m:.2f} m"
+    return f"{desc}: {count} frames, {count / max(elapsed_s, 1e-9):.1f} frames/s, latest {latest}"
+
+
 def process(detector, frames, sinks, total: int | None, desc: str,
             progress: bool) -> tuple[bool, float]:
     """Detect on every frame of ``frames`` and give each report to every sink, in frame
     order; the sinks are closed at the end, also after an error or Ctrl-C, and a one-line
-    account plus the summary table of any :class:`SummarySink` goes to stderr. Returns
-    (interrupted by Ctrl-C, seconds taken); an InputError of a frame propagates after."""
+    account plus the summary table of any :class:`SummarySink` goes to stderr. A source of
+    unknown length (a live camera) without the progress bar prints a status line every
+    :data:`STATUS_EVERY_S` seconds. Returns (interrupted by Ctrl-C, seconds taken); an
+    InputError of a frame propagates after."""
     start, interrupted, count = time.perf_counter(), False, 0
+    next_status = start + STATUS_EVERY_S
     try:
         with tqdm(total=total, desc=desc, unit="frame", file=sys.stderr,
                   disable=not progress) as bar:
@@ -153,6 +168,11 @@ def process(detector, frames, sinks, total: int | None, desc: str,
                     sink.write(frame, report)
                 count += 1
                 bar.update(1)
+                now = time.perf_counter()
+                if total is None and not progress and now >= next_status:
+                    print(status_line(desc, count, now - start, report), file=sys.stderr,
+                          flush=True)
+                    next_status = now + STATUS_EVERY_S
     except KeyboardInterrupt:
         interrupted = True
     finally:

@@ -52,7 +52,8 @@ class RealSenseSource:
         self.recording = None if recording is None else Path(recording)
         self.serial, self.width, self.height, self.fps = serial, width, height, fps
         self.color, self.filters = color, tuple(filters)
-        where = self.recording or LIVE
+        self.frames_total = None  # live, or a recording played until it ends
+        self._where = self.recording or LIVE
         if self.recording is None:
             devices = self.rs.context().query_devices()
             serials = [d.get_info(self.rs.camera_info.serial_number) for d in devices]
@@ -63,7 +64,6 @@ class RealSenseSource:
                 raise InputError(f"no RealSense device with serial {serial}; found "
                                  f"{', '.join(serials)}", LIVE)
             self.name = f"RealSense {serial or serials[0]} (live)"
-            self.frames_total = None
         else:
             if not self.recording.is_file():
                 raise InputError("no such file", self.recording)
@@ -71,8 +71,6 @@ class RealSenseSource:
             if reason is not None:
                 raise InputError(f"librealsense cannot play it back ({reason})", self.recording)
             self.name = f"librealsense recording {self.recording}"
-            self.frames_total = None
-        self._where = where
 
     def _start(self):
         rs = self.rs
