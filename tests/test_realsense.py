@@ -1,6 +1,7 @@
-"""RealSense input through the real pyrealsense2: no camera here, and recordings that
-librealsense itself wrote from a software device, played back: a .db3 (librealsense 2.59,
-written by the test) and a RealSense Viewer-style .bag (librealsense 2.55, tests/data)."""
+"""RealSense input through the real pyrealsense2: no camera here; recordings played back:
+a RealSense Viewer-style .bag written by the test with rosbags in librealsense's layout, a
+.bag that librealsense 2.55 recorded from a software device (tests/data), and a .db3 that
+librealsense 2.59 records from a software device in the test."""
 
 import json
 import time
@@ -14,6 +15,71 @@ rs = pytest.importorskip("pyrealsense2")
 from stairsense.cli import main
 from stairsense.io import load_frame
 from stairsense.io.realsense import RealSenseSource, is_librealsense_recording
+
+
+def write_realsense_bag(path, frames):
+    """A RealSense Viewer-style ROS 1 ``.bag`` of ``frames`` (depth, 1 mm units) written with
+    rosbags in librealsense's layout (file version 4; device 0, sensor 0 "Stereo Module",
+    stream Depth_0 with its StreamInfo, CameraInfo, Depth Units option and extrinsics as
+    static messages at t = 1 ns; per frame an Image of encoding mono16 followed by the
+    depth units as float32, as librealsense writes it, and its metadata)."""
+    from rosbags.rosbag1 import Writer
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    typestore = get_typestore(Stores.ROS1_NOETIC)
+    typestore.register(get_types_from_msg("uint32 fps\nstring encoding\nbool is_recommended\n",
+                                          "realsense_msgs/msg/StreamInfo"))
+    T = typestore.types
+    camera = frames[0].intrinsics
+    stream = "/device_0/sensor_0/Depth_0"
+
+    def header(seq, stamp_ns, frame_id=""):
+        return T["std_msgs/msg/Header"](seq=seq, frame_id=frame_id, stamp=T[
+            "builtin_interfaces/msg/Time"](sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9))
+
+    static = [
+        ("/file_version", T["std_msgs/msg/UInt32"](data=4)),
+        ("/device_0/sensor_0/info", T["diagnostic_msgs/msg/KeyValue"](key="Name",
+                                                                      value="Stereo Module")),
+        (f"{stream}/info", T["realsense_msgs/msg/StreamInfo"](fps=30, encoding="mono16",
+                                                              is_recommended=False)),
+        (f"{stream}/info/camera_info", T["sensor_msgs/msg/CameraInfo"](
+            header=header(0, 0), height=camera.height, width=camera.width, distortion_model="",
+            D=np.zeros(5), K=np.array([camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1],
+                                      float),
+            R=np.zeros(9), P=np.zeros(12), binning_x=0, binning_y=0,
+            roi=T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0,
+                                                      do_rectify=False))),
+        ("/device_0/sensor_0/option/Depth_Units/value", T["std_msgs/msg/Float32"](data=0.001)),
+        ("/device_0/sensor_0/option/Depth_Units/description",
+         T["std_msgs/msg/String"](data="Number of meters represented by a single depth unit")),
+        (f"{stream}/tf/1", T["geometry_msgs/msg/Transform"](
+            translation=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
+            rotation=T["geometry_msgs/msg/Quaternion"](x=0, y=0, z=0, w=1))),
+    ]
+    with Writer(path) as writer:
+        for topic, msg in static:
+            connection = writer.add_connection(topic, msg.__msgtype__, typestore=typestore)
+            writer.write(connection, 1, typestore.serialize_ros1(msg, msg.__msgtype__))
+        image = writer.add_connection(f"{stream}/image/data", "sensor_msgs/msg/Image",
+                                      typestore=typestore)
+        metadata = writer.add_connection(f"{stream}/image/metadata",
+                                         "diagnostic_msgs/msg/KeyValue", typestore=typestore)
+        for k, frame in enumerate(frames):
+            t = 1000 + k * 33_333_333
+            pixels = np.nan_to_num(np.round(frame.depth_m * 1000), nan=0).astype("<u2")
+            msg = T["sensor_msgs/msg/Image"](
+                header=header(k, k * 33_333_333, "1"), height=camera.height, width=camera.width,
+                encoding="mono16", is_bigendian=0, step=2 * camera.width,
+                data=pixels.view(np.uint8).reshape(-1))
+            raw = bytes(typestore.serialize_ros1(msg, "sensor_msgs/msg/Image"))
+            writer.write(image, t, raw + np.float32(0.001).tobytes())
+            for key, value in (("system_time", "0.000000"), ("timestamp_domain",
+                                                             "Hardware Clock")):
+                writer.write(metadata, t, typestore.serialize_ros1(
+                    T["diagnostic_msgs/msg/KeyValue"](key=key, value=value),
+                    "diagnostic_msgs/msg/KeyValue"))
+    return path
 
 
 def record_db3(path, frames):
@@ -104,3 +170,17 @@ def test_realsense_viewer_bag_plays_back(capsys):
                                    rtol=1e-6)
     assert main(["run", str(bag), "--no-progress"]) == 0
     assert len(capsys.readouterr().out.splitlines()) == 3
+
+
+def test_bag_written_in_librealsense_layout_plays_back(tmp_path, frames, capsys):
+    pytest.importorskip("rosbags")
+    same_size = [f for f in frames if f.intrinsics.shape == frames[0].intrinsics.shape]
+    bag = write_realsense_bag(tmp_path / "walk.bag", same_size)
+    read = list(RealSenseSource(recording=bag))
+    assert len(read) == len(same_size)
+    for original, got in zip(same_size, read):
+        assert got.intrinsics.fx == pytest.approx(same_size[0].intrinsics.fx, rel=1e-6)
+        np.testing.assert_allclose(got.depth_m, original.depth_m, atol=6e-4, equal_nan=True)
+    assert main(["run", str(bag), "--no-progress"]) == 0
+    reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["frame"] for r in reports] == list(range(len(same_size)))
