@@ -20,25 +20,18 @@ from pathlib import Path
 
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
 from stairsense.types import Frame, StairReport
-
-
-def _foxglove():
-    try:
-        import foxglove
-        from foxglove import channels, messages
-    except ImportError:
-        raise ImportError("MCAP output needs foxglove-sdk: pip install 'stairsense[viz]'") \
-            from None
-    return foxglove, channels, messages
 
 
 class McapSink:
     """Frames and reports into the MCAP file ``path`` (overwritten), for Foxglove."""
 
     def __init__(self, path, point_step: int = 4):
-        foxglove, channels, self._m = _foxglove()
+        foxglove = require("foxglove", "MCAP output", "foxglove")
+        channels = require("foxglove.channels", "MCAP output", "foxglove")
+        self._m = require("foxglove.messages", "MCAP output", "foxglove")
         self.path = Path(path)
         self.point_step = point_step
         self._context = foxglove.Context()

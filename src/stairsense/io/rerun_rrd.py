@@ -17,18 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
 from stairsense.types import Frame, StairReport
-
-
-def _rerun():
-    try:
-        import rerun
-    except ImportError:
-        raise ImportError("Rerun output needs rerun-sdk: pip install 'stairsense[rerun]'") \
-            from None
-    return rerun
 
 
 class RerunSink:
@@ -36,7 +28,7 @@ class RerunSink:
     and, with ``viewer``, live into a Rerun viewer spawned for it (needs a display)."""
 
     def __init__(self, path=None, point_step: int = 4, viewer: bool = False):
-        rr = self._rr = _rerun()
+        rr = self._rr = require("rerun", "Rerun output", "rerun")
         self.path = None if path is None else Path(path)
         self.point_step = point_step
         if viewer and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.types import CameraIntrinsics, Frame
 
@@ -37,15 +38,6 @@ def is_ros2_bag(path: Path) -> bool:
     path = Path(path)
     return ((path.is_dir() and (path / "metadata.yaml").is_file())
             or (path.is_file() and path.suffix.lower() in BAG_SUFFIXES))
-
-
-def _rosbags():
-    try:
-        from rosbags.highlevel import AnyReader
-        from rosbags.typesys import Stores, get_typestore
-    except ImportError:
-        raise ImportError("ROS 2 bags need rosbags: pip install 'stairsense[ros]'") from None
-    return AnyReader, get_typestore(Stores.ROS2_HUMBLE)
 
 
 def _namespace(topic: str) -> str:
@@ -88,8 +80,9 @@ class Ros2BagSource:
     def __init__(self, path, depth_topic: str | None = None, info_topic: str | None = None,
                  imu_topic: str | None = None, color_topic: str | None = None):
         self.path = Path(path)
-        any_reader, self._typestore = _rosbags()
-        self._any_reader = any_reader
+        self._any_reader = require("rosbags.highlevel", "ROS 2 bags", "ros").AnyReader
+        typesys = require("rosbags.typesys", "ROS 2 bags", "ros")
+        self._typestore = typesys.get_typestore(typesys.Stores.ROS2_HUMBLE)
         with self._open() as reader:
             topics = {c.topic: c.msgtype for c in reader.connections if c.msgcount > 0}
             encodings = self._image_encodings(reader, topics)

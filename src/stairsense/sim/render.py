@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.geometry import normalized_coordinates, rotation_from_pitch_roll
 from stairsense.sim._kernels import shade_pixels, world_rays
 from stairsense.sim.materials import TEXTURE_SIZE
@@ -21,15 +22,6 @@ from stairsense.sim.mesh import rotation_z, triangle_normals
 from stairsense.sim.scenes import Scene
 from stairsense.sim.sensor import SurfaceInfo
 from stairsense.types import CameraIntrinsics
-
-
-def _open3d():
-    try:
-        import open3d
-    except ImportError as err:  # the optional `sim` extra
-        raise ImportError("the simulator needs Open3D: pip install 'stairsense[sim]' "
-                          f"(and Debian's libusb-1.0-0): {err}") from None
-    return open3d
 
 
 @dataclass
@@ -90,7 +82,7 @@ class Renderer:
     """Ray caster over one scene's meshes (Open3D ``RaycastingScene``, single thread)."""
 
     def __init__(self, scene: Scene, threads: int = 1):
-        o3d = _open3d()
+        o3d = require("open3d", "the simulator", "sim", " and Debian's libusb-1.0-0")
         arrays = scene.mesh.arrays()
         # Per-triangle tags (kind, step, instance) and materials, plus one sentinel entry
         # for rays that hit nothing.
