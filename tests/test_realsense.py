@@ -14,7 +14,7 @@ rs = pytest.importorskip("pyrealsense2")
 
 from stairsense.cli import main
 from stairsense.io import load_frame
-from stairsense.io.realsense import RealSenseSource, is_librealsense_recording
+from stairsense.io.realsense import RealSenseSource
 
 
 def write_realsense_bag(path, frames):
@@ -156,7 +156,6 @@ def test_no_camera_is_a_clear_error(capsys):
 def test_recording_plays_back_with_its_depth_and_intrinsics(tmp_path, frames):
     same_size = [f for f in frames if f.intrinsics.shape == frames[0].intrinsics.shape]
     db3 = record_db3(tmp_path / "walk.db3", same_size)
-    assert is_librealsense_recording(db3)
     read = list(RealSenseSource(recording=db3))
     # With a motion stream, librealsense's syncer may drop a depth frame of a short
     # recording (seen here about one run in three), so frames are matched by timestamp.

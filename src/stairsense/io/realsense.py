@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.types import CameraIntrinsics, Frame
 
@@ -29,22 +30,13 @@ WAIT_MS = 5000  # a live camera's longest pause between frames
 PLAYBACK_WAIT_MS = 1000
 
 
-def _rs():
-    try:
-        import pyrealsense2 as rs
-    except ImportError:
-        raise ImportError("RealSense cameras and recordings need pyrealsense2: pip install "
-                          "'stairsense[realsense]'") from None
-    return rs
-
-
 class RealSenseSource:
     """A live RealSense camera (``recording`` None) or a RealSense recording, as Frames."""
 
     def __init__(self, recording=None, serial: str | None = None, width: int = 848,
                  height: int = 480, fps: int = 30, color: bool = True,
                  filters: Sequence[str] = ()):
-        self.rs = _rs()
+        self.rs = require("pyrealsense2", "RealSense input", "realsense")
         unknown = [f for f in filters if f not in FILTERS]
         if unknown:
             raise InputError(f"unknown RealSense filter(s) {', '.join(unknown)}; choose from "
@@ -166,7 +158,7 @@ class RealSenseSource:
         return Frame(depth_m=depth_m, intrinsics=intrinsics,
                      color=None if rgb is None else np.ascontiguousarray(rgb, np.uint8),
                      gravity=gravity, timestamp_s=timestamp_s,
-                     source=f"{self.name}", index=index)
+                     source=self.name, index=index)
 
 
 def _playback_problem(rs, path: Path) -> str | None:
@@ -179,12 +171,3 @@ def _playback_problem(rs, path: Path) -> str | None:
     context.unload_device(str(path))
     return None
 
-
-def is_librealsense_recording(path) -> bool:
-    """Whether librealsense can play ``path`` back (a ``.bag`` or ``.db3`` it recorded);
-    False without pyrealsense2."""
-    try:
-        import pyrealsense2 as rs
-    except ImportError:
-        return False
-    return _playback_problem(rs, Path(path)) is None

@@ -153,12 +153,7 @@ def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 
     ``.list``) or one frame file.
     ``camera``: the camera JSON of file inputs that have none beside them. InputError
     naming the source when it is none of these."""
-    from stairsense.io.realsense import (
-        LIVE,
-        RECORDING_SUFFIXES,
-        RealSenseSource,
-        is_librealsense_recording,
-    )
+    from stairsense.io.realsense import LIVE, RECORDING_SUFFIXES, RealSenseSource
     from stairsense.io.ros2bag import Ros2BagSource, is_ros2_bag
 
     if spec.startswith(SIM_PREFIX):
@@ -166,11 +161,14 @@ def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 
     if spec == LIVE or spec.startswith(LIVE + ":"):
         return RealSenseSource(serial=spec[len(LIVE) + 1:] or None, **(realsense or {}))
     path = Path(spec)
-    # A .db3 is a librealsense recording or a ROS 2 bag (realsense-ros): try the one, then
-    # the other; the source's name says which it was.
-    if (path.is_file() and path.suffix.lower() in RECORDING_SUFFIXES
-            and (path.suffix.lower() == ".bag" or is_librealsense_recording(path))):
-        return RealSenseSource(recording=path, **(realsense or {}))
+    if path.is_file() and path.suffix.lower() in RECORDING_SUFFIXES:
+        # A .db3 is a librealsense recording or a ROS 2 bag (realsense-ros): try the one,
+        # then the other; the source's name says which it was.
+        try:
+            return RealSenseSource(recording=path, **(realsense or {}))
+        except (InputError, ImportError):
+            if path.suffix.lower() == ".bag":
+                raise
     if is_ros2_bag(path):
         return Ros2BagSource(path, **(topics or {}))
     if path.is_dir():
