@@ -47,6 +47,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.methods.base import StageClock, none_report
 from stairsense.types import Frame, StairModel, StairReport
@@ -61,20 +62,9 @@ SHIPPED_PAPER_MODEL = "hough_profile_paper.skops"
 #: The types a hough-profile model file may hold beyond those skops trusts by default
 #: (scikit-learn estimators, numpy and builtin containers); skops builds no other.
 TRUSTED_TYPES = [
-    "sklearn.pipeline.Pipeline",
-    "sklearn.preprocessing._data.StandardScaler",
-    "sklearn.preprocessing._data.MinMaxScaler",
-    "sklearn.svm._classes.SVC",
-    "sklearn.calibration.CalibratedClassifierCV",
     "sklearn.calibration._CalibratedClassifier",
     "sklearn.calibration._TemperatureScaling",
-    "sklearn.naive_bayes.GaussianNB",
-    "sklearn.naive_bayes.MultinomialNB",
-    "sklearn.neural_network._multilayer_perceptron.MLPClassifier",
-    "sklearn.preprocessing._label.LabelBinarizer",
     "sklearn.neural_network._stochastic_optimizers.AdamOptimizer",
-    "numpy.dtype",
-    "builtins.slice",
 ]
 
 
@@ -301,15 +291,6 @@ def calibrated_classifier(name: str, seed: int = 0):
                                   ensemble=False)
 
 
-def _skops_io():
-    try:
-        import skops.io as sio
-    except ImportError:
-        raise ImportError("the hough-profile method needs scikit-learn and skops: "
-                          "pip install 'stairsense[classic]'") from None
-    return sio
-
-
 @dataclass
 class HoughProfileModel:
     """Fitted classifiers with the feature parameters they were trained on.
@@ -327,7 +308,7 @@ class HoughProfileModel:
     training: dict = field(default_factory=dict)
 
     def save(self, path) -> None:
-        sio = _skops_io()
+        sio = require("skops.io", "the hough-profile method", "classic")
         state = {"format": MODEL_FORMAT, "params": asdict(self.params),
                  "classes": list(self.classes), "classifiers": self.classifiers,
                  "none_share_without_line": float(self.none_share_without_line),
@@ -339,8 +320,7 @@ class HoughProfileModel:
         """The model in ``path``; InputError when the file is missing, is no skops file,
         holds a type that neither skops nor :data:`TRUSTED_TYPES` trusts (nothing of it is
         built then) or is no hough-profile model."""
-        import skops.io as sio
-
+        sio = require("skops.io", "the hough-profile method", "classic")
         path = Path(path)
         if not path.is_file():
             raise InputError("no such model file", path)
