@@ -177,16 +177,17 @@ class OverlaySink:
     def __init__(self, path, fps: float = 30.0):
         self.path = Path(path)
         self.fps = fps
+        self.is_video = self.path.suffix.lower() == ".mp4"
         self._video = None
         self._size = None
-        if self.path.suffix.lower() != ".mp4":
+        if not self.is_video:
             self.path.mkdir(parents=True, exist_ok=True)
 
     def write(self, frame: Frame, report: StairReport) -> None:
         import cv2
 
         picture = overlay_image(frame, report)
-        if self.path.suffix.lower() != ".mp4":
+        if not self.is_video:
             cv2.imwrite(str(self.path / f"{frame.index:06d}.png"), picture)
             return
         if self._video is None:
