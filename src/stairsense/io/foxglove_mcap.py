@@ -57,7 +57,7 @@ class McapSink:
                                message=report_line(report)), log_time=t_ns)
 
     def _write_images(self, frame: Frame, stamp, t_ns: int) -> None:
-        from stairsense.geometry.pointcloud import depth_to_points
+        from stairsense.geometry.organized import grid_points
 
         m, k = self._m, frame.intrinsics
         h, w = frame.depth_m.shape
@@ -76,7 +76,7 @@ class McapSink:
             D=[0.0] * 5, K=K, R=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
             P=[k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0]), log_time=t_ns)
         s = self.point_step
-        points = depth_to_points(frame.depth_m, k)[::s, ::s].reshape(-1, 3)
+        points = grid_points(frame.depth_m, k, s, s).reshape(-1, 3)
         points = np.ascontiguousarray(points[np.isfinite(points[:, 2])], dtype="<f4")
         f32 = m.PackedElementFieldNumericType.Float32
         self._points.log(m.PointCloud(

@@ -44,7 +44,7 @@ class RerunSink:
 
     def write(self, frame: Frame, report: StairReport) -> None:
         from stairsense.geometry.frames import floor_from_camera_rotation
-        from stairsense.geometry.pointcloud import depth_to_points
+        from stairsense.geometry.organized import grid_points
 
         rr, rec = self._rr, self._rec
         rec.set_time("frame", sequence=frame.index)
@@ -63,7 +63,7 @@ class RerunSink:
             if frame.color is not None:
                 rec.log("world/camera/image/color", rr.Image(frame.color))
             s = self.point_step
-            points = depth_to_points(frame.depth_m, k)[::s, ::s].reshape(-1, 3)
+            points = grid_points(frame.depth_m, k, s, s).reshape(-1, 3)
             rec.log("world/camera/points", rr.Points3D(points[np.isfinite(points[:, 2])]))
         edges = stair_edges_floor_m(report)
         colour = {"up": (50, 200, 50), "down": (230, 40, 40)}.get(report.label, (200, 200, 200))
