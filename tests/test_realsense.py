@@ -156,14 +156,13 @@ def test_no_camera_is_a_clear_error(capsys):
 def test_recording_plays_back_with_its_depth_and_intrinsics(tmp_path, frames):
     same_size = [f for f in frames if f.intrinsics.shape == frames[0].intrinsics.shape]
     db3 = record_db3(tmp_path / "walk.db3", same_size)
-    read = list(RealSenseSource(recording=db3))
-    # With a motion stream, librealsense's syncer may drop a depth frame of a short
-    # recording (seen here about one run in three), so frames are matched by timestamp.
-    assert 2 <= len(read) <= len(same_size) and len(same_size) >= 3
+    for _ in range(3):  # every frame, every time: playback is paused until all sensors start
+        read = list(RealSenseSource(recording=db3))
+        assert len(read) == len(same_size) >= 3
     recorded = same_size[0].intrinsics  # one stream profile for the whole recording
     gravities = [f.gravity for f in same_size if f.gravity is not None]
-    for got in read:
-        original = same_size[round((got.timestamp_s * 1000 - 1) * 30 / 1000)]
+    for k, (original, got) in enumerate(zip(same_size, read)):
+        assert round((got.timestamp_s * 1000 - 1) * 30 / 1000) == k  # recorded at 30 fps
         assert got.intrinsics.fx == pytest.approx(recorded.fx, rel=1e-5)
         assert got.intrinsics.cx == pytest.approx(recorded.cx, rel=1e-5)
         np.testing.assert_allclose(got.depth_m, original.depth_m, atol=6e-4, equal_nan=True)

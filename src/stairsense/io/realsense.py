@@ -80,12 +80,22 @@ class RealSenseSource:
             if self._has_accelerometer():  # a D435i; a D435 has none
                 config.enable_stream(rs.stream.accel)
         try:
-            profile = pipeline.start(config)
+            if self.recording is None:
+                pipeline.start(config)
+            else:
+                # Not in real time from the first frame on (a real-time playback skips the
+                # frames a busy reader has not taken yet), and paused until every sensor
+                # has started (else the first frame of one stream may go to a sensor not
+                # yet started and be lost). The pipeline starts the device the config
+                # resolved: the context holds one playback device per file.
+                playback = config.resolve(rs.pipeline_wrapper(pipeline)).get_device().as_playback()
+                playback.set_real_time(False)
+                playback.pause()
+                pipeline.start(config)
+                playback.resume()
         except RuntimeError as err:
             raise InputError(f"librealsense cannot open it ({' '.join(str(err).split())})",
                              self._where) from None
-        if self.recording is not None:
-            profile.get_device().as_playback().set_real_time(False)
         return pipeline
 
     def _has_accelerometer(self) -> bool:
