@@ -21,7 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from stairsense._extras import require
-from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
+from stairsense.io.sinks import (
+    frame_time_s,
+    label_rgb,
+    report_caption,
+    report_line,
+    stair_edges_floor_m,
+)
 from stairsense.types import Frame, StairReport
 
 
@@ -97,19 +103,15 @@ class McapSink:
                                           child_frame_id="camera", translation=translation,
                                           rotation=rotation), log_time=t_ns)
         edges = stair_edges_floor_m(report)
-        colour = {"up": m.Color(r=0.2, g=0.8, b=0.2, a=1.0),
-                  "down": m.Color(r=0.9, g=0.15, b=0.15, a=1.0)}.get(
-            report.label, m.Color(r=0.8, g=0.8, b=0.8, a=1.0))
+        r, g, b = (c / 255 for c in label_rgb(report.label))
+        colour = m.Color(r=r, g=g, b=b, a=1.0)
         lines = [m.LinePrimitive(type=m.LinePrimitiveLineType.LineList,
                                  thickness=0.04 if first else 0.02,
                                  points=[m.Point3(x=p[0], y=p[1], z=p[2])
                                          for p in part.reshape(-1, 3)],
                                  color=colour)
                  for first, part in ((True, edges[:1]), (False, edges[1:])) if len(part)]
-        s = report.stairs
-        text = "no stairs" if s is None else f"stairs {s.direction}"
-        if s is not None and s.num_steps is not None:
-            text += f", {s.num_steps} steps, riser {100 * s.riser_height_m:.1f} cm"
+        text = report_caption(report)
         anchor = edges[0].mean(axis=0) + [0.0, 0.0, 0.3] if len(edges) else [1.0, 0.0, 0.5]
         texts = [m.TextPrimitive(pose=_pose(m, anchor, np.eye(3)), billboard=True,
                                  font_size=14.0, scale_invariant=True, color=colour, text=text)]

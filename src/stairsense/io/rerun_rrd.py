@@ -19,7 +19,7 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
-from stairsense.io.sinks import frame_time_s, report_line, stair_edges_floor_m
+from stairsense.io.sinks import frame_time_s, label_rgb, report_line, stair_edges_floor_m
 from stairsense.types import Frame, StairReport
 
 
@@ -66,7 +66,7 @@ class RerunSink:
             points = grid_points(frame.depth_m, k, s, s).reshape(-1, 3)
             rec.log("world/camera/points", rr.Points3D(points[np.isfinite(points[:, 2])]))
         edges = stair_edges_floor_m(report)
-        colour = {"up": (50, 200, 50), "down": (230, 40, 40)}.get(report.label, (200, 200, 200))
+        colour = label_rgb(report.label)
         rec.log("world/stairs", rr.LineStrips3D(edges, colors=[colour] * len(edges),
                                                 radii=[0.02 if i == 0 else 0.01
                                                        for i in range(len(edges))]))

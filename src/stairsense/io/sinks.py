@@ -41,6 +41,31 @@ def report_line(report: StairReport) -> str:
     return json.dumps(report.to_dict(), separators=(",", ":"))
 
 
+#: The colour of a report's drawings (RGB 0-255) in every viewer: up green, down red.
+LABEL_RGB = {"up": (50, 200, 50), "down": (230, 40, 40), "none": (200, 200, 200)}
+
+
+def label_rgb(label: str) -> tuple[int, int, int]:
+    """The RGB (0-255) colour a report of ``label`` is drawn in."""
+    return LABEL_RGB.get(label, LABEL_RGB["none"])
+
+
+def report_caption(report: StairReport) -> str:
+    """A report as a short caption: label, steps, first-step distance, riser, confidence,
+    e.g. ``stairs up, 6 steps, 2.10 m, riser 17.0 cm (0.93)``."""
+    s = report.stairs
+    text = "no stairs" if s is None else f"stairs {s.direction}"
+    if s is not None and s.num_steps is not None:
+        text += f", {s.num_steps} steps"
+    if s is not None and s.first_step is not None:
+        text += f", {s.first_step.distance_m:.2f} m"
+    if s is not None and s.riser_height_m is not None:
+        text += f", riser {100 * s.riser_height_m:.1f} cm"
+    if report.confidence is not None:
+        text += f" ({report.confidence:.2f})"
+    return text
+
+
 class JsonlSink:
     """SPEC reports as JSON Lines on ``stream``, each line flushed as it is written."""
 
@@ -148,20 +173,11 @@ def overlay_image(frame: Frame, report: StairReport) -> np.ndarray:
         scaled = np.clip(inverse / max(float(np.percentile(inverse, 99)), 1e-6), 0, 1)
         canvas = cv2.applyColorMap((255 * scaled).astype(np.uint8), cv2.COLORMAP_TURBO)
         canvas[~np.isfinite(frame.depth_m)] = 0
-    colour = {"up": (60, 200, 60), "down": (40, 40, 230)}.get(report.label, (200, 200, 200))
+    colour = label_rgb(report.label)[::-1]  # OpenCV draws BGR
     for i, (p, q) in enumerate(stair_edges_px(frame, report)):
         p, q = (tuple(np.clip(np.rint(x), -1e5, 1e5).astype(int).tolist()) for x in (p, q))
         cv2.line(canvas, p, q, colour, 4 if i == 0 else 2, cv2.LINE_AA)
-    s = report.stairs
-    text = "no stairs" if s is None else f"stairs {s.direction}"
-    if s is not None and s.num_steps is not None:
-        text += f", {s.num_steps} steps"
-    if s is not None and s.first_step is not None:
-        text += f", {s.first_step.distance_m:.2f} m"
-    if s is not None and s.riser_height_m is not None:
-        text += f", riser {100 * s.riser_height_m:.1f} cm"
-    if report.confidence is not None:
-        text += f" ({report.confidence:.2f})"
+    text = report_caption(report)
     scale = canvas.shape[1] / 900
     cv2.rectangle(canvas, (0, 0), (canvas.shape[1], int(40 * scale) + 8), (0, 0, 0), -1)
     cv2.putText(canvas, text, (8, int(30 * scale) + 4), cv2.FONT_HERSHEY_SIMPLEX, scale,
