@@ -269,8 +269,9 @@ def test_single_thread_environment():
 def test_bench_command_line_reproduces_the_arguments(tmp_path):
     argv = ["bench", "--data", str(tmp_path), "--method", "x", "--n", "5", "--seed", "3",
             "--json", str(tmp_path / "b.json")]
-    args = build_parser("bench").parse_args(argv)
-    assert build_parser("bench").parse_args(["bench", *command_line(args)]) == args
+    for extra in ([], ["--model", str(tmp_path / "m.onnx")]):
+        args = build_parser("bench").parse_args(argv + extra)
+        assert build_parser("bench").parse_args(["bench", *command_line(args)]) == args
 
 
 def test_simulator_failure_is_one_line():

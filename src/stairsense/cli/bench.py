@@ -59,7 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def command_line(args: argparse.Namespace) -> list[str]:
     """The ``stairsense bench`` arguments that reproduce ``args``."""
     argv = ["--method", args.method, "--seed", str(args.seed)]
-    for option, value in (("--data", args.data), ("--n", args.n), ("--json", args.json)):
+    for option, value in (("--data", args.data), ("--model", args.model), ("--n", args.n),
+                          ("--json", args.json)):
         if value is not None:
             argv += [option, str(value)]
     return argv
