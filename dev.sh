@@ -6,13 +6,13 @@
 #
 # Setup, each step only when needed: Debian packages (python3, python3-venv and the shared
 # libraries Open3D loads, libusb-1.0-0 among them) via apt-get when running as root; a
-# virtual environment in .venv; `pip install -e '.[sim,classic,ros,realsense,foxglove,rerun,dev]'` into it, redone only when
+# virtual environment in .venv; `pip install -e '.[sim,classic,learn,onnx,ros,realsense,foxglove,rerun,dev]'` into it, redone only when
 # pyproject.toml changes (its hash is kept in .venv/.stairsense-install). Never installs torch.
 set -euo pipefail
 cd "$(dirname "$0")"
 
 VENV=.venv
-EXTRAS="sim,classic,ros,realsense,foxglove,rerun,dev"
+EXTRAS="sim,classic,learn,onnx,ros,realsense,foxglove,rerun,dev"
 STAMP="$VENV/.stairsense-install"
 
 say() { printf 'dev.sh: %s\n' "$*" >&2; }

@@ -7,14 +7,23 @@ Gaussian and Multinomial Naive Bayes and MLP classifiers on the frames of the ch
 classes that gave a profile, and writes them with their feature parameters to one
 skops model file. ``--protocol`` also prints the paper's evaluation over those frames
 (stratified 70/30 split and 10-fold cross validation, overall and per-class accuracy).
+
+``train pointnet`` (the ``learn`` extra: torch) voxel-down-samples the cloud in front of
+the camera of every frame, trains PointNet on them (augmented anew each epoch, early
+stopping on a stratified validation split, a temperature fitted on it) and exports the
+network with its pre-processing parameters to one ONNX model file, which detection runs
+with onnxruntime.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
+from dataclasses import asdict
 from pathlib import Path
 
+from stairsense import __version__
 from stairsense.cli.sim import int_at_least
 from stairsense.errors import InputError
 from stairsense.eval.dataset import find_samples
@@ -23,7 +32,7 @@ from stairsense.io._files import read_json
 from stairsense.io.dataset_files import MANIFEST
 
 NAME = "train"
-HELP = "train a learned method (hough-profile) on a labelled data set"
+HELP = "train a learned method (hough-profile, pointnet) on a labelled data set"
 LABEL_SETS = {"up,down,none": ("up", "down", "none"), "up,down": ("up", "down")}
 
 
@@ -50,10 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                                     parser_class=type(parser))
     hp = methods.add_parser("hough-profile", help="Hough-line depth profile + SVM / NB / MLP")
     defaults = ProfileParams()
-    hp.add_argument("--data", required=True, type=Path, metavar="DIR",
-                    help="labelled data set folder")
-    hp.add_argument("--out", required=True, type=Path, metavar="MODEL",
-                    help="model file to write (.skops)")
+    _data_arguments(hp, ".skops")
     hp.add_argument("--classes", choices=sorted(LABEL_SETS), default="up,down,none",
                     help="the labels to learn (default up,down,none; up,down is the paper's)")
     hp.add_argument("--classifiers", type=_classifier_names, default=CLASSIFIERS,
@@ -64,13 +70,58 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                     help=f"profile normalisation (default {defaults.normalization})")
     hp.add_argument("--feature-line", choices=FEATURE_LINES, default=defaults.feature_line,
                     help=f"where the profile is taken (default {defaults.feature_line})")
-    hp.add_argument("--seed", type=int, default=0, help="classifier seed (default 0)")
-    hp.add_argument("--limit", type=int_at_least(1), metavar="N",
-                    help="use only the first N frames")
     hp.add_argument("--protocol", action="store_true",
                     help="also print the paper's 70/30 split and 10-fold cross validation")
-    hp.add_argument("--no-progress", action="store_true",
-                    help="no progress bar (default: shown when stderr is a terminal)")
+    _add_pointnet(methods)
+
+
+def _data_arguments(parser: argparse.ArgumentParser, suffix: str) -> None:
+    """The arguments every method's training takes."""
+    parser.add_argument("--data", required=True, type=Path, metavar="DIR",
+                        help="labelled data set folder")
+    parser.add_argument("--out", required=True, type=Path, metavar="MODEL",
+                        help=f"model file to write ({suffix})")
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    parser.add_argument("--limit", type=int_at_least(1), metavar="N",
+                        help="use only the first N frames")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar (default: shown when stderr is a terminal)")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _add_pointnet(methods) -> None:
+    from stairsense.methods.pointnet import CloudParams
+    from stairsense.train.pointnet import TrainingParams  # numpy only: --help needs no torch
+
+    pn = methods.add_parser("pointnet", help="PointNet on voxel-down-sampled point clouds")
+    _data_arguments(pn, ".onnx")
+    cloud, fit = CloudParams(), TrainingParams()
+    pn.add_argument("--points", type=int_at_least(8), default=cloud.points, metavar="N",
+                    help=f"points per cloud (default {cloud.points})")
+    pn.add_argument("--voxel-size", type=_positive_float, default=cloud.voxel_size_m,
+                    metavar="M", help=f"voxel edge, metres (default {cloud.voxel_size_m})")
+    pn.add_argument("--level", action="store_true",
+                    help="level the clouds by gravity first (default: camera frame, the paper's)")
+    pn.add_argument("--epochs", type=int_at_least(1), default=fit.epochs,
+                    help=f"most epochs (default {fit.epochs})")
+    pn.add_argument("--batch", type=int_at_least(2), default=fit.batch_size,
+                    metavar="B", help=f"batch size (default {fit.batch_size})")
+    pn.add_argument("--lr", type=_positive_float, default=fit.learning_rate,
+                    help=f"Adam's learning rate (default {fit.learning_rate})")
+    pn.add_argument("--patience", type=int_at_least(1), default=fit.patience,
+                    metavar="E", help="stop after E epochs without a better validation "
+                                      f"accuracy (default {fit.patience})")
+    pn.add_argument("--width", type=_positive_float, default=fit.width,
+                    help="scale of every hidden layer (default 1: the paper's network)")
 
 
 def protocol_table(results: dict[str, dict], classes: tuple[str, ...]) -> str:
@@ -107,6 +158,16 @@ def _source(data: Path) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    if not args.out.parent.is_dir():  # before minutes of training, not after
+        raise InputError("the model's folder does not exist", args.out.parent)
+    samples = find_samples(args.data, args.limit)
+    progress = not args.no_progress and sys.stderr.isatty()
+    if args.method == "pointnet":
+        return _run_pointnet(args, samples, progress)
+    return _run_hough_profile(args, samples, progress)
+
+
+def _run_hough_profile(args: argparse.Namespace, samples, progress: bool) -> int:
     from stairsense.methods.hough_profile import ProfileParams
     from stairsense.train.hough_profile import (
         fit_model,
@@ -115,13 +176,9 @@ def run(args: argparse.Namespace) -> int:
         training_rows,
     )
 
-    samples = find_samples(args.data, args.limit)
-    if not args.out.parent.is_dir():  # before minutes of training, not after
-        raise InputError("the model's folder does not exist", args.out.parent)
     params = ProfileParams(feature_line=args.feature_line, profile_length=args.profile_length,
                            normalization=args.normalization)
     classes = LABEL_SETS[args.classes]
-    progress = not args.no_progress and sys.stderr.isatty()
     (features,) = labelled_features(samples, [params], progress)
     model = fit_model(features, classes, args.classifiers, args.seed, _source(args.data))
     rows = training_rows(features, classes)
@@ -135,5 +192,49 @@ def run(args: argparse.Namespace) -> int:
         print(f"\nthe paper's protocol over those {frames(len(rows))}:")
         print(protocol_table(results, classes))
     model.save(args.out)
+    print(f"\nwrote {args.out}")
+    return 0
+
+
+def _run_pointnet(args: argparse.Namespace, samples, progress: bool) -> int:
+    from stairsense.methods.pointnet import CLASSES, CloudParams
+    from stairsense.train.pointnet import TrainingParams, voxel_clouds
+    from stairsense.train.pointnet_torch import export_onnx, train_pointnet
+
+    params = CloudParams(points=args.points, voxel_size_m=args.voxel_size, level=args.level)
+    training = TrainingParams(epochs=args.epochs, batch_size=args.batch, learning_rate=args.lr,
+                              patience=args.patience, width=args.width)
+    started = time.perf_counter()
+    data = voxel_clouds(samples, params, progress)
+    prepared_s = time.perf_counter() - started
+    counts = [[c, str(int((data.labels == c).sum()))] for c in CLASSES]
+    print(f"pointnet: {frames(len(samples))} from {args.data}; {len(data.clouds)} clouds "
+          f"({data.skipped} frames gave none) in {prepared_s:.0f} s")
+    print(markdown_table(["label", "clouds"], counts))
+    if len(set(data.labels.tolist())) < 2:
+        raise InputError("the data set's usable frames hold fewer than two of the labels "
+                         f"{', '.join(CLASSES)}", args.data)
+    def log(record: dict) -> None:  # one line an epoch where no progress bar shows
+        if not progress:
+            print(f"epoch {record['epoch']}/{training.epochs}: loss {record['loss']:.4f}, "
+                  f"validation accuracy {percent(record.get('val_accuracy'))}",
+                  file=sys.stderr, flush=True)
+
+    result = train_pointnet(data, training, args.seed, progress, log)
+    last = result.history[-1]
+    print(f"\ntrained {len(result.history)} epochs in {result.seconds:.0f} s "
+          f"({result.seconds / len(result.history):.1f} s per epoch); best epoch "
+          f"{result.best_epoch}, validation accuracy "
+          f"{percent(result.validation.get('accuracy', float('nan')))} on "
+          f"{result.validation['clouds']} clouds, temperature {result.temperature:.3f}; "
+          f"last loss {last['loss']:.3f}")
+    record = {"source": _source(args.data), "seed": args.seed, "frames": len(samples),
+              "clouds_per_label": {c: int(n) for c, n in counts},
+              "training": {**asdict(training), "epochs_run": len(result.history),
+                           "best_epoch": result.best_epoch, "seconds": round(result.seconds, 1),
+                           "threads": result.threads},
+              "validation": result.validation, "history": result.history,
+              "stairsense_version": __version__}
+    export_onnx(result.net, params, args.out, result.temperature, record)
     print(f"\nwrote {args.out}")
     return 0

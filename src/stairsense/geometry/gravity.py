@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from stairsense.geometry.organized import grid_normals, smooth_along_rows
+
 # Up directions a body-worn or robot camera can have, in the camera frame (x right, y down,
 # z forward): pitched -20 (up) to 85 deg (down), rolled at most 30 deg.
 _MAX_PITCH_UP_DEG, _MAX_PITCH_DOWN_DEG, _MAX_ROLL_DEG = 20.0, 85.0, 30.0
@@ -43,3 +45,11 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
         best /= np.linalg.norm(best)
     support = float((voters @ best > cos_in).mean())
     return best.astype(float), support
+
+
+def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
+    """The up direction (unit, camera frame) of an organized (h, w, 3) point grid by
+    :func:`estimate_up` over its normals (rows smoothed over ``smooth_px`` points first,
+    every other normal voting); None when no plausible floor is seen."""
+    normals = grid_normals(smooth_along_rows(grid, smooth_px), 2)
+    return estimate_up(normals[::2, ::2].reshape(-1, 3))[0]

@@ -6,9 +6,11 @@ from __future__ import annotations
 from stairsense.methods.base import Detector
 from stairsense.methods.geometric import GeometricDetector
 from stairsense.methods.hough_profile import HoughProfileDetector, HoughProfilePaperDetector
+from stairsense.methods.pointnet import PointNetDetector, PointNetLevelledDetector
 
-METHODS: dict[str, type] = {cls.name: cls for cls in (GeometricDetector, HoughProfileDetector,
-                                                      HoughProfilePaperDetector)}
+METHODS: dict[str, type] = {cls.name: cls for cls in (
+    GeometricDetector, HoughProfileDetector, HoughProfilePaperDetector, PointNetDetector,
+    PointNetLevelledDetector)}
 
 
 def get_detector(name: str, **params) -> Detector:
@@ -19,4 +21,5 @@ def get_detector(name: str, **params) -> Detector:
 
 
 __all__ = ["METHODS", "Detector", "GeometricDetector", "HoughProfileDetector",
-           "HoughProfilePaperDetector", "get_detector"]
+           "HoughProfilePaperDetector", "PointNetDetector", "PointNetLevelledDetector",
+           "get_detector"]

@@ -58,9 +58,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from stairsense.geometry.frames import floor_from_camera_rotation
-from stairsense.geometry.gravity import estimate_up
+from stairsense.geometry.gravity import grid_up
 from stairsense.geometry.organized import (
-    grid_normals,
     grid_points,
     grid_steps,
     range_image,
@@ -169,8 +168,7 @@ class GeometricDetector:
         if frame.gravity is not None:
             up, gravity_source = -np.asarray(frame.gravity, dtype=float), "imu"
         else:
-            normals = grid_normals(smooth_along_rows(cam, self.smooth_px), 2)
-            up, _ = estimate_up(normals[::2, ::2].reshape(-1, 3))
+            up = grid_up(cam, self.smooth_px)
             gravity_source = "estimated"
             if up is None:
                 return none("no surface that could be the floor (gravity not found)")
