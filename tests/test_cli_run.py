@@ -92,9 +92,12 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     """SIGINT during a long run: exit 130, every report line whole, the summary written."""
     out = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    # A shell's background job starts with SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: the child gets the default back whoever runs the tests.
     process = subprocess.Popen([sys.executable, "-m", "stairsense", "run", "sim:walk-up",
                                 "--n", "500", "--out", str(out), "--no-progress"],
-                               stderr=subprocess.PIPE, text=True, env=env)
+                               stderr=subprocess.PIPE, text=True, env=env,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     reports = out / "reports.jsonl"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (reports.exists() and
