@@ -92,12 +92,16 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     """SIGINT during a long run: exit 130, every report line whole, the summary written."""
     out = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1"}
-    # A shell's background job starts with SIGINT ignored, and Python then installs no
-    # KeyboardInterrupt handler: the child gets the default back whoever runs the tests.
-    process = subprocess.Popen([sys.executable, "-m", "stairsense", "run", "sim:walk-up",
-                                "--n", "500", "--out", str(out), "--no-progress"],
-                               stderr=subprocess.PIPE, text=True, env=env,
-                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    # A shell's background job starts with SIGINT ignored, which a child inherits (and
+    # Python then installs no KeyboardInterrupt handler); a handled SIGINT is reset to the
+    # default across exec, so the child gets Python's handler whoever runs the tests.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        process = subprocess.Popen([sys.executable, "-m", "stairsense", "run", "sim:walk-up",
+                                    "--n", "500", "--out", str(out), "--no-progress"],
+                                   stderr=subprocess.PIPE, text=True, env=env)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     reports = out / "reports.jsonl"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (reports.exists() and
