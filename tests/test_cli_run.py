@@ -190,3 +190,11 @@ def test_live_sources_print_a_status_line(monkeypatch, capsys):
     assert [line.split(",")[0] for line in err.splitlines() if "frames/s" in line] == [
         "live: 1 frames", "live: 2 frames", "live: 3 frames"]
     assert "latest stairs up at" in err or "latest no stairs" in err
+
+
+def test_demo_with_a_classifying_method(tmp_path, capsys):
+    """A method that gives only the direction: the table shows "-" for what it lacks."""
+    assert main(["demo", "--method", "pointnet", "--out", str(tmp_path / "demo"), "--n", "2",
+                 "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "pointnet: real sample frames" in printed and "None" not in printed

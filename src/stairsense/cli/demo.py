@@ -123,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for path, (report, _) in zip(sample_paths(), recorder.pairs):
         s = report.stairs
-        rows.append([path.name, report.label, "-" if s is None else str(s.num_steps),
+        rows.append([path.name, report.label,
+                     "-" if s is None or s.num_steps is None else str(s.num_steps),
                      "-" if s is None or s.riser_height_m is None
                      else f"{100 * s.riser_height_m:.1f} cm",
                      "-" if s is None or s.first_step is None
