@@ -24,6 +24,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from stairsense.eval.dataset import find_samples, load_sample
@@ -42,8 +43,7 @@ def rolled_cloud(frame: Frame, roll_deg: float) -> Frame:
     ``roll_deg`` about its optical axis (points and gravity turned by -roll)."""
     points = depth_to_points(frame.depth_m, frame.intrinsics).reshape(-1, 3)
     points = points[np.isfinite(points[:, 2])]
-    r = np.radians(roll_deg)
-    turn = np.array([[np.cos(r), -np.sin(r), 0.0], [np.sin(r), np.cos(r), 0.0], [0, 0, 1.0]])
+    turn = Rotation.from_euler("z", roll_deg, degrees=True).as_matrix()  # about camera z
     gravity = None if frame.gravity is None else turn @ frame.gravity
     return Frame(points_m=(points @ turn.T).astype(np.float32), gravity=gravity,
                  source=frame.source, index=frame.index)

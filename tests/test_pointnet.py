@@ -22,6 +22,7 @@ from stairsense.methods.pointnet import (
     prepare_cloud,
     sample_fixed,
     shipped_model_path,
+    voxel_cloud,
     voxel_downsample,
 )
 from stairsense.train.pointnet import Augmentation, VoxelClouds, batch_clouds, stratified_split
@@ -124,8 +125,7 @@ def analytic_clouds(count: int, seed: int, params: CloudParams) -> VoxelClouds:
     for i in range(count):
         label = CLASSES[i % 3]
         points, gravity = analytic_points(label, rng)
-        prepared = prepare_cloud(Frame(points_m=points, gravity=gravity), params, rng,
-                                 voxels_only=True)
+        prepared = voxel_cloud(Frame(points_m=points, gravity=gravity), params)
         clouds.append(prepared.points)
         ups.append(-gravity)
         labels.append(label)
@@ -144,8 +144,7 @@ def test_prepare_cloud_gives_a_fixed_size_cloud_in_the_unit_ball():
         assert np.linalg.norm(prepared.points, axis=1).max() <= 1.0 + 1e-6
         assert prepared.gravity == ("imu" if level else None)
         assert prepared.voxels > 256
-    levelled = prepare_cloud(Frame(points_m=points, gravity=gravity),
-                             CloudParams(level=True), rng, voxels_only=True).points
+    levelled = voxel_cloud(Frame(points_m=points, gravity=gravity), CloudParams(level=True)).points
     # levelled by gravity: the floor ahead of the flight lies flat at one height
     floor = levelled[levelled[:, 0] < 0.5]
     assert np.ptp(np.percentile(floor[:, 2], [10, 90])) < 0.05

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from stairsense.geometry.pointcloud import normalized_coordinates
-from stairsense.types import CameraIntrinsics
+from stairsense.types import CameraIntrinsics, Frame
 
 
 def grid_steps(shape: tuple[int, int], rows: int = 240, cols: int = 212) -> tuple[int, int]:
@@ -98,3 +98,13 @@ def range_image(points_m: np.ndarray, max_pixels: int = 640 * 480
     np.minimum.at(flat, v[inside] * width + u[inside], p[inside, 2])
     depth = np.where(np.isfinite(flat), flat, np.nan).astype(np.float32).reshape(height, width)
     return depth, intrinsics
+
+
+def frame_depth_image(frame: Frame) -> tuple[np.ndarray, CameraIntrinsics] | None:
+    """The (H, W) z-depth and camera of a frame: its own depth image, or for an unorganized
+    frame the range image of its points seen by a virtual pinhole camera
+    (:func:`range_image`); None when such a frame has fewer than 100 points in front of
+    the camera."""
+    if frame.is_organized:
+        return frame.depth_m, frame.intrinsics
+    return range_image(frame.points_m)

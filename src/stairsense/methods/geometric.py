@@ -60,9 +60,9 @@ import numpy as np
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import grid_up
 from stairsense.geometry.organized import (
+    frame_depth_image,
     grid_points,
     grid_steps,
-    range_image,
     row_differences,
     smooth_along_rows,
 )
@@ -148,13 +148,10 @@ class GeometricDetector:
             return none_report(self.name, frame, reason, clock.finish(),
                                camera_height_m=camera_height)
 
-        depth, intrinsics = frame.depth_m, frame.intrinsics
-        if not frame.is_organized:
-            # A camera-frame cloud: seen by a virtual pinhole camera, it is a depth image.
-            image = range_image(frame.points_m)
-            if image is None:
-                return none("fewer than 100 points in front of the camera")
-            depth, intrinsics = image
+        image = frame_depth_image(frame)  # a camera-frame cloud becomes a range image
+        if image is None:
+            return none("fewer than 100 points in front of the camera")
+        depth, intrinsics = image
         h, w = depth.shape
         if h < 32 or w < 32:
             return none(f"depth image {w}x{h} is too small (at least 32x32)")

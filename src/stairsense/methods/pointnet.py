@@ -43,7 +43,7 @@ from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import grid_up
-from stairsense.geometry.organized import grid_points, grid_steps, range_image
+from stairsense.geometry.organized import frame_depth_image, grid_points, grid_steps
 from stairsense.methods.base import StageClock, none_report
 from stairsense.types import Frame, StairModel, StairReport
 
@@ -162,29 +162,26 @@ def camera_points(frame: Frame, params: CloudParams) -> tuple[np.ndarray, np.nda
     grid (h, w, 3) they came from (None for an unorganized frame of fewer than 100 points).
 
     The grid keeps about ``grid_rows`` x ``grid_cols`` pixels. An unorganized cloud is
-    first seen by a virtual pinhole camera (:func:`~stairsense.geometry.organized.range_image`)
-    and thinned the same way, so that its far surfaces fill voxels as sparsely as a depth
-    image's do: the voxel counts the network learnt from do not depend on the input's kind.
+    first seen by a virtual pinhole camera
+    (:func:`~stairsense.geometry.organized.frame_depth_image`) and thinned the same way,
+    so that its far surfaces fill voxels as sparsely as a depth image's do: the voxel
+    counts the network learnt from do not depend on the input's kind.
     """
-    if frame.is_organized:
-        depth, intrinsics = frame.depth_m, frame.intrinsics
-    else:
-        image = range_image(frame.points_m)
-        if image is None:
-            p = frame.points_m
-            return p[np.isfinite(p).all(axis=1)], None
-        depth, intrinsics = image
+    image = frame_depth_image(frame)
+    if image is None:
+        p = frame.points_m
+        return p[np.isfinite(p).all(axis=1)], None
+    depth, intrinsics = image
     rs, cs = grid_steps(depth.shape, params.grid_rows, params.grid_cols)
     grid = grid_points(depth, intrinsics, rs, cs)
     flat = grid.reshape(-1, 3)
     return flat[np.isfinite(flat[:, 2])], grid
 
 
-def prepare_cloud(frame: Frame, params: CloudParams, rng: np.random.Generator,
-                  voxels_only: bool = False) -> PreparedCloud:
-    """The network input of one frame (module docstring, steps 1-5). ``voxels_only``: stop
-    after step 3 and return the voxel points (M, 3) un-normalised, for training, which
-    samples and augments them anew every epoch."""
+def voxel_cloud(frame: Frame, params: CloudParams) -> PreparedCloud:
+    """Steps 1-3 of the module docstring: ``points`` are the voxel points (M, 3) of the
+    region in front of the camera, un-normalised (training samples and augments them anew
+    every epoch), or None with ``reason``."""
     points, grid = camera_points(frame, params)
     rotation, gravity = None, None
     if params.level:
@@ -204,10 +201,16 @@ def prepare_cloud(frame: Frame, params: CloudParams, rng: np.random.Generator,
         return PreparedCloud(None, len(voxels), gravity=gravity,
                              reason=f"{len(voxels)} occupied voxels in front of the camera, "
                                     f"fewer than the {params.min_points} required")
-    if voxels_only:
-        return PreparedCloud(voxels, len(voxels), gravity=gravity)
-    cloud = normalize_cloud(sample_fixed(voxels, params.points, rng))
-    return PreparedCloud(cloud, len(voxels), gravity=gravity)
+    return PreparedCloud(voxels, len(voxels), gravity=gravity)
+
+
+def prepare_cloud(frame: Frame, params: CloudParams, rng: np.random.Generator) -> PreparedCloud:
+    """The network input of one frame (module docstring, steps 1-5): :func:`voxel_cloud`,
+    sampled to ``params.points`` by ``rng`` and normalised."""
+    prepared = voxel_cloud(frame, params)
+    if prepared.points is not None:
+        prepared.points = normalize_cloud(sample_fixed(prepared.points, params.points, rng))
+    return prepared
 
 
 def softmax(logits: np.ndarray, temperature: float = 1.0) -> np.ndarray:

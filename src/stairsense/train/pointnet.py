@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize_scalar
+from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from stairsense.eval.dataset import Sample, load_sample
@@ -19,9 +20,9 @@ from stairsense.methods.pointnet import (
     CLASSES,
     CloudParams,
     normalize_cloud,
-    prepare_cloud,
     sample_fixed,
     softmax,
+    voxel_cloud,
 )
 
 
@@ -44,16 +45,15 @@ class VoxelClouds:
 
 def voxel_clouds(samples: Sequence[Sample], params: CloudParams,
                  progress: bool = False) -> VoxelClouds:
-    """The voxel clouds (:func:`~stairsense.methods.pointnet.prepare_cloud` up to step 3)
+    """The voxel clouds (:func:`~stairsense.methods.pointnet.voxel_cloud`)
     of ``samples``; frames whose true label is not one of :data:`CLASSES` or that give no
     cloud are skipped. A frame without gravity trains the camera-frame variant with the
     camera's -y as its rotation axis."""
     clouds, ups, labels, skipped = [], [], [], 0
-    rng = np.random.default_rng(0)
     for index, sample in enumerate(tqdm(samples, desc="clouds", unit="frame", file=sys.stderr,
                                         disable=not progress)):
         frame, truth = load_sample(sample, index)
-        prepared = prepare_cloud(frame, params, rng, voxels_only=True)
+        prepared = voxel_cloud(frame, params)
         if prepared.points is None or truth.label not in CLASSES:
             skipped += 1
             continue
@@ -83,16 +83,6 @@ def stratified_split(labels: np.ndarray, share: float, seed: int) -> tuple[np.nd
     return np.sort(np.array(train, int)), np.sort(np.array(val, int))
 
 
-def _rotation_about(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(B, 3, 3) rotations by ``angles`` (B,) rad about unit ``axes`` (B, 3) (Rodrigues)."""
-    k = axes / np.linalg.norm(axes, axis=1, keepdims=True)
-    cross = np.zeros((len(k), 3, 3))
-    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    cross -= cross.transpose(0, 2, 1)
-    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    return np.eye(3) + s * cross + (1 - c) * cross @ cross
-
-
 @dataclass(frozen=True)
 class Augmentation:
     """Per-cloud random changes during training: a rotation about gravity within
@@ -117,7 +107,9 @@ def batch_clouds(data: VoxelClouds, index: np.ndarray, rng: np.random.Generator,
         return batch
     a = augmentation
     angles = np.radians(rng.uniform(-a.rotation_deg, a.rotation_deg, len(index)))
-    batch = batch @ _rotation_about(data.up[index], angles).transpose(0, 2, 1)
+    axes = data.up[index] / np.linalg.norm(data.up[index], axis=1, keepdims=True)
+    turns = Rotation.from_rotvec(axes * angles[:, None]).as_matrix()
+    batch = batch @ turns.transpose(0, 2, 1)
     batch *= rng.uniform(*a.scale_range, (len(index), 1, 1))
     batch += np.clip(rng.normal(0.0, a.jitter_sigma, batch.shape), -a.jitter_clip, a.jitter_clip)
     for b in range(len(index)):
