@@ -21,9 +21,11 @@ from stairsense.eval.protocol import (
     holdout_and_cross_validation,
 )
 from stairsense.methods import get_detector
+from stairsense.methods.base import shipped_model_path
 from stairsense.methods.hough_profile import (
     CLASSIFIERS,
     FEATURE_LINES,
+    SHIPPED_MODEL,
     HoughProfileDetector,
     HoughProfileModel,
     ProfileParams,
@@ -33,7 +35,6 @@ from stairsense.methods.hough_profile import (
     normalize_profile,
     perpendicular_line,
     sample_depth_profile,
-    shipped_model_path,
     step_edge_lines,
 )
 from stairsense.train.hough_profile import LabelledFeatures, fit_model
@@ -303,7 +304,7 @@ def test_detector_reports_direction_and_confidence(tmp_path, analytic_model, fea
 
 def test_shipped_model_is_reproducible_provenance():
     """The shipped model names the simulator data set it was trained on (README command)."""
-    model = HoughProfileModel.load(shipped_model_path())
+    model = HoughProfileModel.load(shipped_model_path(SHIPPED_MODEL))
     source = model.training["source"]
     assert source["generator"] == "stairsense.sim" and source["preset"] == "mixed"
     assert source["seed"] == 4

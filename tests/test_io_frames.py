@@ -14,7 +14,7 @@ from stairsense.io import (
     write_depth_png,
     write_point_cloud,
 )
-from stairsense.types import CameraIntrinsics
+from stairsense.types import CameraIntrinsics, Frame
 
 GRAVITY = (0.0, 0.8, 0.6)
 CAMERA = CameraIntrinsics(16, 12, 14.0, 14.0, 7.5, 5.5, 0.001, GRAVITY)
@@ -102,3 +102,12 @@ def test_cloud_frames_take_no_colour_file(tmp_path):
     write_point_cloud(tmp_path / "c.pcd", PointCloud(np.ones((2, 3))))
     with pytest.raises(ValueError, match=r"x\.png.*carries its own colours"):
         load_frame(tmp_path / "c.pcd", color_path=tmp_path / "x.png")
+
+
+def test_an_imu_that_reads_nothing_gives_no_gravity():
+    camera = CameraIntrinsics(4, 3, 2.0, 2.0, 1.5, 1.0)
+    depth = np.ones((3, 4), np.float32)
+    for reading in ([0.0, 0.0, 0.0], [np.nan, 0.0, 9.8]):
+        assert Frame(depth_m=depth, intrinsics=camera, gravity=reading).gravity is None
+    g = Frame(depth_m=depth, intrinsics=camera, gravity=[0.0, 9.8, 0.0]).gravity
+    np.testing.assert_allclose(g, [0.0, 1.0, 0.0])

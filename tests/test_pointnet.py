@@ -12,8 +12,10 @@ from stairsense.cli import main
 from stairsense.errors import InputError
 from stairsense.geometry.frames import gravity_from_rotation, rotation_from_pitch_roll
 from stairsense.methods import get_detector
+from stairsense.methods.base import shipped_model_path
 from stairsense.methods.pointnet import (
     CLASSES,
+    SHIPPED_MODEL,
     CloudParams,
     PointNetDetector,
     PointNetModel,
@@ -21,7 +23,6 @@ from stairsense.methods.pointnet import (
     normalize_cloud,
     prepare_cloud,
     sample_fixed,
-    shipped_model_path,
     voxel_cloud,
     voxel_downsample,
 )
@@ -151,7 +152,7 @@ def test_prepare_cloud_gives_a_fixed_size_cloud_in_the_unit_ball():
 
 
 def test_too_few_points_or_no_gravity_give_none_not_an_error(tmp_path):
-    model_path = shipped_model_path()
+    model_path = shipped_model_path(SHIPPED_MODEL)
     detector = PointNetDetector(model_path)
     sparse = Frame(points_m=np.array([[0.0, 0.0, 1.0], [0.1, 0.0, 1.0]], np.float32))
     report = detector.detect(sparse)
@@ -351,6 +352,15 @@ def test_train_command_writes_a_model_that_detects(tmp_path, sim_dataset, capsys
     depth = str(min(sim_dataset.glob("*.depth.png")))
     assert main(["detect", "--method", "pointnet", "--model", str(out), depth]) == 0
     assert json.loads(capsys.readouterr().out)["model"] == "pn.onnx"
+
+
+def test_one_model_file_for_one_learned_method(sim_dataset, capsys):
+    """``--model`` with two learned methods would hand one file to both: refused."""
+    assert main(["eval", "--data", str(sim_dataset), "--methods", "hough-profile,pointnet",
+                 "--model", str(shipped_model_path(SHIPPED_MODEL)), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "hough-profile, pointnet each take a model file" in err
+    assert len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("argv, message", [

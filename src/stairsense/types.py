@@ -191,7 +191,9 @@ class Frame:
             self.gravity = np.asarray(self.intrinsics.gravity, dtype=float)
         if self.gravity is not None:
             g = np.asarray(self.gravity, dtype=float)
-            self.gravity = g / np.linalg.norm(g)
+            norm = np.linalg.norm(g)
+            # an IMU that reads nothing (zero or NaN) gives no gravity, not a NaN direction
+            self.gravity = g / norm if np.isfinite(norm) and norm > 0 else None
 
     @property
     def is_organized(self) -> bool:

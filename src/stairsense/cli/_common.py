@@ -22,16 +22,21 @@ def add_model_argument(parser: argparse.ArgumentParser) -> None:
 
 def build_detectors(names: Sequence[str], model: Path | None = None) -> dict[str, Detector]:
     """The detector of each method name with its default parameters, ``model`` given to
-    every method that takes a model file; ValueError (exit 2) naming the known methods for
-    an unknown name, or when ``model`` is given and none of the methods takes one."""
+    the one method that takes a model file; ValueError (exit 2) naming the known methods
+    for an unknown name, or when ``model`` is given and not exactly one of the methods
+    takes one (one file cannot be the model of two methods)."""
     # Imported here: the methods load their models, which other commands never need.
     from stairsense.methods import METHODS, get_detector
 
     def takes_model(name: str) -> bool:
         return name in METHODS and "model_path" in inspect.signature(METHODS[name]).parameters
 
-    if model is not None and not any(takes_model(name) for name in names):
+    learned = [name for name in names if takes_model(name)]
+    if model is not None and not learned:
         raise ValueError(f"--model {model}: method(s) {', '.join(names)} take no model file")
+    if model is not None and len(learned) > 1:
+        raise ValueError(f"--model {model}: methods {', '.join(learned)} each take a model "
+                         "file; evaluate them one at a time, or with their shipped models")
     return {name: get_detector(name, **({"model_path": model} if model is not None
-                                        and takes_model(name) else {}))
+                                        and name in learned else {}))
             for name in names}

@@ -55,7 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "reports on stdout (created if missing)")
     parser.add_argument("--mcap", type=Path, metavar="FILE",
                         help="write an MCAP file for Foxglove: depth, colour, point cloud, "
-                             "the stair model in 3-D, the reports (needs the viz extra)")
+                             "the stair model in 3-D, the reports (needs the foxglove extra)")
     parser.add_argument("--rrd", type=Path, metavar="FILE",
                         help="write a Rerun recording with the same content (needs the rerun "
                              "extra)")

@@ -41,8 +41,8 @@ def _classifier_names(text: str) -> tuple[str, ...]:
 
     names = tuple(n.strip() for n in text.split(","))
     unknown = [n for n in names if n not in CLASSIFIERS]
-    if unknown or not names:
-        raise argparse.ArgumentTypeError(f"unknown classifier(s) {', '.join(unknown)!s}; "
+    if unknown:
+        raise argparse.ArgumentTypeError(f"unknown classifier(s) {', '.join(unknown)}; "
                                          f"choose from {', '.join(CLASSIFIERS)}")
     return names
 

@@ -163,8 +163,6 @@ class RealSenseSource:
                 rgb = None
             elif rgb.shape[:2] != depth_m.shape:  # after decimation
                 rgb = cv2.resize(rgb, (k.width, k.height), interpolation=cv2.INTER_AREA)
-        if gravity is not None and not np.linalg.norm(gravity) > 0:
-            gravity = None
         return Frame(depth_m=depth_m, intrinsics=intrinsics,
                      color=None if rgb is None else np.ascontiguousarray(rgb, np.uint8),
                      gravity=gravity, timestamp_s=timestamp_s,

@@ -165,7 +165,7 @@ class Ros2BagSource:
                     else:
                         yield self._frame(msg, camera, gravity, color, index)
                         index += 1
-            except (InputError, KeyboardInterrupt):
+            except InputError:
                 raise
             except Exception as err:  # noqa: BLE001 - any decoding error of a broken bag
                 raise InputError(f"broken message after frame {index} "
@@ -184,8 +184,6 @@ class Ros2BagSource:
             intrinsics.validate(where)
         except (ValueError, IndexError) as err:
             raise InputError(f"bad CameraInfo: {err}", where) from None
-        if gravity is not None and not np.linalg.norm(gravity) > 0:
-            gravity = None
         stamp = msg.header.stamp
         return Frame(depth_m=depth.astype(np.float32) * np.float32(scale),
                      intrinsics=intrinsics, gravity=gravity, color=color_image(color_msg, msg),

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import time
+from importlib import resources
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
-from stairsense.types import Frame, StairReport
+import numpy as np
+
+from stairsense.types import Frame, StairModel, StairReport
 
 
 @runtime_checkable
@@ -53,3 +57,20 @@ def none_report(method: str, frame: Frame, reason: str, timing_ms: dict[str, flo
                        source=frame.source or None, frame=frame.index,
                        camera_height_m=camera_height_m, timing_ms=timing_ms,
                        extra={"reason": reason, **extra})
+
+
+def label_report(method: str, frame: Frame, label: str, confidence: float,
+                 timing_ms: dict[str, float], **extra) -> StairReport:
+    """The report of a method that only classifies: ``label`` with its ``confidence`` (a
+    probability) and, for stairs, ``stairs.direction`` alone; ``extra`` as given."""
+    return StairReport(label=label, method=method,
+                       stairs=None if label == "none" else StairModel(direction=label),
+                       confidence=float(np.clip(confidence, 0.0, 1.0)),
+                       source=frame.source or None, frame=frame.index, timing_ms=timing_ms,
+                       extra=extra)
+
+
+def shipped_model_path(name: str) -> Path:
+    """The model file ``name`` the package ships in ``stairsense/methods/models`` (the
+    README gives the commands that made each)."""
+    return Path(str(resources.files("stairsense.methods") / "models" / name))

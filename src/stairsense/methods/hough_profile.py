@@ -41,7 +41,6 @@ from __future__ import annotations
 
 import zipfile
 from dataclasses import asdict, dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import cv2
@@ -49,8 +48,8 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
-from stairsense.methods.base import StageClock, none_report
-from stairsense.types import Frame, StairModel, StairReport
+from stairsense.methods.base import StageClock, label_report, none_report, shipped_model_path
+from stairsense.types import Frame, StairReport
 
 CLASSIFIERS = ("svm", "gaussian-nb", "multinomial-nb", "mlp")
 NORMALIZATIONS = ("disparity", "minmax", "zscore", "raw")
@@ -340,19 +339,12 @@ class HoughProfileModel:
         if not isinstance(state, dict) or state.get("format") != MODEL_FORMAT:
             raise InputError(f"not a {MODEL_FORMAT} model", path)
         try:
-            params = dict(state["params"])
-            params["theta_range_deg"] = tuple(params["theta_range_deg"])
-            return cls(ProfileParams(**params), tuple(state["classes"]),
+            return cls(ProfileParams(**state["params"]), tuple(state["classes"]),
                        dict(state["classifiers"]), float(state["none_share_without_line"]),
                        dict(state["training"]))
         except (KeyError, TypeError, ValueError) as err:
             raise InputError(f"broken {MODEL_FORMAT} model ({type(err).__name__}: {err})",
                              path) from None
-
-
-def shipped_model_path(name: str = SHIPPED_MODEL) -> Path:
-    """A model the package ships (see the README for the commands that made them)."""
-    return Path(str(resources.files("stairsense.methods") / "models" / name))
 
 
 # ---------------------------------------------------------------------------- detector
@@ -392,13 +384,9 @@ class HoughProfileDetector:
         label = str(estimator.classes_[best])
         clock.lap("classify")
         line = [[round(float(v), 1) for v in p] for p in feature.line]
-        return StairReport(label=label, method=self.name,
-                           stairs=None if label == "none" else StairModel(direction=label),
-                           confidence=float(np.clip(probabilities[best], 0.0, 1.0)),
-                           source=frame.source or None, frame=frame.index,
-                           timing_ms=clock.finish(),
-                           extra={"classifier": self.classifier, "model": self.model_name_,
-                                  "feature_line_px": line})
+        return label_report(self.name, frame, label, probabilities[best], clock.finish(),
+                            classifier=self.classifier, model=self.model_name_,
+                            feature_line_px=line)
 
 
 class HoughProfilePaperDetector(HoughProfileDetector):

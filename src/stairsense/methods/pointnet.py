@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -44,8 +43,8 @@ from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import grid_up
 from stairsense.geometry.organized import frame_depth_image, grid_points, grid_steps
-from stairsense.methods.base import StageClock, none_report
-from stairsense.types import Frame, StairModel, StairReport
+from stairsense.methods.base import StageClock, label_report, none_report, shipped_model_path
+from stairsense.types import Frame, StairReport
 
 #: The paper's classes, in its order: downstairs, upstairs, other.
 CLASSES = ("down", "up", "none")
@@ -290,11 +289,6 @@ class PointNetModel:
         return model
 
 
-def shipped_model_path(name: str = SHIPPED_MODEL) -> Path:
-    """A model the package ships (see the README for the commands that made them)."""
-    return Path(str(resources.files("stairsense.methods") / "models" / name))
-
-
 # ---------------------------------------------------------------------------- detector
 class PointNetDetector:
     """The pointnet method as a :class:`~stairsense.methods.base.Detector`.
@@ -335,11 +329,8 @@ class PointNetDetector:
         label = self.model_.classes[best]
         extra["probabilities"] = {c: round(float(p), 4)
                                   for c, p in zip(self.model_.classes, probabilities)}
-        return StairReport(label=label, method=self.name,
-                           stairs=None if label == "none" else StairModel(direction=label),
-                           confidence=float(np.clip(probabilities[best], 0.0, 1.0)),
-                           source=frame.source or None, frame=frame.index,
-                           timing_ms=clock.finish(), extra=extra)
+        return label_report(self.name, frame, label, probabilities[best], clock.finish(),
+                            **extra)
 
 
 class PointNetLevelledDetector(PointNetDetector):
