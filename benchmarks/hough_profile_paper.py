@@ -25,14 +25,13 @@ from pathlib import Path
 
 import numpy as np
 
-from stairsense.cli.train import protocol_table
 from stairsense.eval.dataset import find_samples
 from stairsense.eval.protocol import (
     balanced_subset,
     class_accuracies,
     holdout_and_cross_validation,
 )
-from stairsense.eval.tables import markdown_table, percent
+from stairsense.eval.tables import markdown_table, percent, protocol_table
 from stairsense.io._files import write_json
 from stairsense.methods.hough_profile import CLASSIFIERS, ProfileParams, make_classifier
 from stairsense.train.hough_profile import (

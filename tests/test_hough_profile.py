@@ -302,6 +302,21 @@ def test_detector_reports_direction_and_confidence(tmp_path, analytic_model, fea
         assert report.extra["classifier"] == classifier
 
 
+def test_detector_labels_analytic_stairs_down_the_centre_column(tmp_path, analytic_model):
+    """Depth images whose centre column is an analytic profile (5 rows a sample, so the
+    detector's 96 bins are the profile): the label of the stairs seen."""
+    path = saved_variant(analytic_model, tmp_path / "c.skops", "center")
+    rng = np.random.default_rng(12)
+    for classifier in ("mlp", "svm"):
+        detector = HoughProfileDetector(path, classifier=classifier)
+        right = 0
+        for label in ["up", "down", "none"] * 4:
+            rows = np.repeat(analytic_profile(label, rng)[::-1], H // 96).astype(np.float32)
+            depth = np.broadcast_to(rows[:, None], (H, W)).copy()
+            right += detector.detect(Frame(depth_m=depth, intrinsics=CAMERA)).label == label
+        assert right >= 11, (classifier, right)  # of 12
+
+
 def test_shipped_model_is_reproducible_provenance():
     """The shipped model names the simulator data set it was trained on (README command)."""
     model = HoughProfileModel.load(shipped_model_path(SHIPPED_MODEL))

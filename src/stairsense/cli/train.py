@@ -27,7 +27,7 @@ from stairsense import __version__
 from stairsense.cli.sim import int_at_least
 from stairsense.errors import InputError
 from stairsense.eval.dataset import find_samples
-from stairsense.eval.tables import frames, markdown_table, percent
+from stairsense.eval.tables import frames, markdown_table, percent, protocol_table
 from stairsense.io._files import read_json
 from stairsense.io.dataset_files import MANIFEST
 
@@ -122,25 +122,6 @@ def _add_pointnet(methods) -> None:
                                       f"accuracy (default {fit.patience})")
     pn.add_argument("--width", type=_positive_float, default=fit.width,
                     help="scale of every hidden layer (default 1: the paper's network)")
-
-
-def protocol_table(results: dict[str, dict], classes: tuple[str, ...]) -> str:
-    """The paper's Table 1 layout: per classifier, overall and per-class accuracy of the
-    70/30 split and of 10-fold cross validation."""
-    names = {"up": "upstairs", "down": "downstairs", "none": "no stairs"}
-    header = ["classifier"]
-    for part in ("70/30", "10-fold CV"):
-        header += [f"{part} overall"] + [f"{part} {names[c]}" for c in classes]
-    header.append("CV fold mean ± sd")
-    rows = []
-    for name, r in results.items():
-        row = [name]
-        for part in ("holdout", "cross_validation"):
-            row += [percent(r[part]["overall"])] + [percent(r[part][c]) for c in classes]
-        cv = r["cross_validation"]
-        row.append(f"{100 * cv['fold_mean']:.1f} ± {100 * cv['fold_std']:.1f} %")
-        rows.append(row)
-    return markdown_table(header, rows)
 
 
 def _source(data: Path) -> dict:

@@ -118,3 +118,22 @@ def bench_table(resolutions: Mapping[str, Mapping]) -> str:
                     else [number(timing["median_ms"]), number(timing["p95_ms"])])
         rows.append(row)
     return markdown_table(header, rows)
+
+
+def protocol_table(results: dict[str, dict], classes: tuple[str, ...]) -> str:
+    """The paper's Table 1 layout: per classifier, overall and per-class accuracy of the
+    70/30 split and of 10-fold cross validation."""
+    names = {"up": "upstairs", "down": "downstairs", "none": "no stairs"}
+    header = ["classifier"]
+    for part in ("70/30", "10-fold CV"):
+        header += [f"{part} overall"] + [f"{part} {names[c]}" for c in classes]
+    header.append("CV fold mean ± sd")
+    rows = []
+    for name, r in results.items():
+        row = [name]
+        for part in ("holdout", "cross_validation"):
+            row += [percent(r[part]["overall"])] + [percent(r[part][c]) for c in classes]
+        cv = r["cross_validation"]
+        row.append(f"{100 * cv['fold_mean']:.1f} ± {100 * cv['fold_std']:.1f} %")
+        rows.append(row)
+    return markdown_table(header, rows)

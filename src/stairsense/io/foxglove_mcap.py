@@ -25,6 +25,7 @@ from stairsense.io.sinks import (
     frame_time_s,
     label_rgb,
     report_caption,
+    report_floor_pose,
     report_line,
     stair_edges_floor_m,
 )
@@ -92,13 +93,10 @@ class McapSink:
             data=points.tobytes()), log_time=t_ns)
 
     def _write_stairs(self, report: StairReport, stamp, t_ns: int) -> None:
-        from stairsense.geometry.frames import floor_from_camera_rotation
-
         m = self._m
-        gravity, height = report.extra.get("gravity_camera"), report.camera_height_m
-        if gravity is not None and height is not None:
-            translation, rotation = _vector_quaternion(m, [0.0, 0.0, height],
-                                                      floor_from_camera_rotation(gravity))
+        pose = report_floor_pose(report)
+        if pose is not None:
+            translation, rotation = _vector_quaternion(m, [0.0, 0.0, pose[1]], pose[0])
             self._tf.log(m.FrameTransform(timestamp=stamp, parent_frame_id="floor",
                                           child_frame_id="camera", translation=translation,
                                           rotation=rotation), log_time=t_ns)

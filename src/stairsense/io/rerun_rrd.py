@@ -19,7 +19,13 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
-from stairsense.io.sinks import frame_time_s, label_rgb, report_line, stair_edges_floor_m
+from stairsense.io.sinks import (
+    frame_time_s,
+    label_rgb,
+    report_floor_pose,
+    report_line,
+    stair_edges_floor_m,
+)
 from stairsense.types import Frame, StairReport
 
 
@@ -43,16 +49,15 @@ class RerunSink:
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def write(self, frame: Frame, report: StairReport) -> None:
-        from stairsense.geometry.frames import floor_from_camera_rotation
         from stairsense.geometry.organized import grid_points
 
         rr, rec = self._rr, self._rec
         rec.set_time("frame", sequence=frame.index)
         rec.set_time("time", duration=frame_time_s(frame))
-        gravity, height = report.extra.get("gravity_camera"), report.camera_height_m
-        if gravity is not None and height is not None:
-            rec.log("world/camera", rr.Transform3D(translation=[0.0, 0.0, height],
-                                                   mat3x3=floor_from_camera_rotation(gravity)))
+        pose = report_floor_pose(report)
+        if pose is not None:
+            rec.log("world/camera", rr.Transform3D(translation=[0.0, 0.0, pose[1]],
+                                                   mat3x3=pose[0]))
         if frame.is_organized:
             k = frame.intrinsics
             rec.log("world/camera/image", rr.Pinhole(

@@ -142,19 +142,29 @@ def stair_edges_floor_m(report: StairReport) -> np.ndarray:
     return np.asarray(edges, float).reshape(-1, 2, 3) if edges else np.zeros((0, 2, 3))
 
 
+def report_floor_pose(report: StairReport) -> tuple[np.ndarray, float] | None:
+    """Where the report puts the camera: the (3, 3) floor-from-camera rotation (from its
+    ``extra.gravity_camera``) and the camera height (m); None where the report lacks
+    either (classifier methods)."""
+    from stairsense.geometry.frames import floor_from_camera_rotation
+
+    gravity, height = report.extra.get("gravity_camera"), report.camera_height_m
+    if gravity is None or height is None:
+        return None
+    return floor_from_camera_rotation(gravity), height
+
+
 def stair_edges_px(frame: Frame, report: StairReport) -> list[np.ndarray]:
     """The report's step edges as (2, 2) pixel end points in ``frame``'s image (first step
     first), from its ``extra`` ``edges_floor_m`` (floor-frame end points), ``gravity_camera``
     and ``camera_height_m``; empty where the report lacks them (classifier methods)."""
-    from stairsense.geometry.frames import floor_from_camera_rotation, floor_to_camera
+    from stairsense.geometry.frames import floor_to_camera
     from stairsense.geometry.pointcloud import project_points
 
-    edges, gravity = stair_edges_floor_m(report), report.extra.get("gravity_camera")
-    if not len(edges) or gravity is None or report.camera_height_m is None \
-            or not frame.is_organized:
+    edges, pose = stair_edges_floor_m(report), report_floor_pose(report)
+    if not len(edges) or pose is None or not frame.is_organized:
         return []
-    rotation = floor_from_camera_rotation(gravity)
-    cam = floor_to_camera(edges, rotation, report.camera_height_m)
+    cam = floor_to_camera(edges, *pose)
     return [uv for uv in project_points(cam, frame.intrinsics) if np.all(np.isfinite(uv))]
 
 
