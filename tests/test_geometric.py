@@ -99,6 +99,51 @@ def test_single_step_down_is_a_hazard(distance_m):
         truth.stairs.first_step.distance_m, abs=0.08)
 
 
+def test_far_flight_from_a_low_camera_is_seen_by_its_risers():
+    """4.5 m away from a camera 0.45 m high, the treads are unseen or slivers: the flight
+    is found from its risers alone, in at least three of four noisy renderings, and
+    every one found has the right geometry."""
+    found = 0
+    for serial in (1, 2, 3, 7):
+        frame, truth = render_flight("up", D435Sensor(serial=serial), distance_m=4.5,
+                                     height_m=0.45, num_steps=8, riser_m=0.19, tread_m=0.26,
+                                     heading_deg=5.0, seed=serial)
+        report = GeometricDetector().detect(frame)
+        assert report.label in ("up", "none")
+        if report.label == "none":
+            continue
+        found += 1
+        s, t = report.stairs, truth.stairs
+        assert report.extra["hypothesis"] == "risers"
+        assert s.riser_height_m == pytest.approx(t.riser_height_m, abs=0.01)
+        assert 0.0 < s.riser_height_std_m < 0.01
+        assert s.tread_depth_m == pytest.approx(t.tread_depth_m, abs=0.04)
+        assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.08)
+        assert s.first_step.heading_deg == pytest.approx(t.first_step.heading_deg, abs=3.0)
+        assert 3 <= s.num_steps <= t.num_steps
+    assert found >= 3
+
+
+def test_far_drop_off_is_down_even_when_its_rise_is_unseen():
+    """4 m from a descending flight, only the floor's edge is seen; the rays over it land
+    far below. Each rendering is reported down at the right distance; a riser is given
+    only where the frame shows one, else how deep the drop is at least."""
+    for serial in (1, 2, 3, 7):
+        frame, truth = render_flight("down", D435Sensor(serial=serial), distance_m=4.0,
+                                     height_m=1.0, num_steps=8, riser_m=0.18, tread_m=0.28,
+                                     heading_deg=5.0, seed=serial)
+        assert truth.label == "down" and truth.stairs.num_steps == 1
+        report = GeometricDetector().detect(frame)
+        assert report.label == "down", serial
+        s = report.stairs
+        assert s.num_steps == 1
+        assert s.first_step.distance_m == pytest.approx(truth.stairs.first_step.distance_m,
+                                                        abs=0.08)
+        if s.riser_height_m is None:
+            assert report.extra["drop_at_least_m"] > GeometricDetector().max_rise_m
+            assert s.steps == [] and s.first_step.rise_m is None
+
+
 @pytest.mark.parametrize("family", ["floor", "kerb", "ramp", "bench", "table", "bookshelf",
                                     "striped_wall", "corridor"])
 def test_hard_negatives_are_none(family):

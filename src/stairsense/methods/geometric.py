@@ -27,10 +27,17 @@ floor is found):
    others; the flight is followed past its last level one run at a time (:meth:`_extend`).
 6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
    jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
-   found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line.
-   A lone drop-off takes its rise from what its jumps land on. Descending flights are
-   judged by this hypothesis where it makes a plausible flight.
-7. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
+   found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line,
+   each edge where its surface ends (half a grid row past the last point on it). A lone
+   drop-off takes its rise from what its jumps land on; where they land deeper than a step
+   (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
+   with no riser and ``extra["drop_at_least_m"]``. Descending flights are judged by this
+   hypothesis where it makes a plausible flight.
+7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
+   low camera only the risers show. Cut the non-flat points into height bands [k R,
+   (k + 1) R] above the floor; for the right R each band piles up at one distance, one
+   run further per band (:meth:`_riser_flight`); at least three risers.
+8. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
    (``step_rule_range_m``: building codes ask 0.55-0.70 m; the range covers every riser
@@ -222,6 +229,11 @@ class GeometricDetector:
             averaged = self._nosing_flight(pts, pts, jumps, levels, floor, "nosings-averaged")
             if averaged is not None:
                 outcomes.append(self._report(averaged, camera_height, frame))
+        if not any(isinstance(r, StairReport) and r.label == "up" for r in outcomes):
+            risers = self._riser_flight(pts, valid & ~flat, levels[floor].height_m,
+                                        intrinsics.fx)
+            if risers is not None:
+                outcomes.append(self._report(risers, camera_height, frame))
         lap("model")
         if not outcomes:
             return none("no step edges", camera_height)
@@ -235,9 +247,7 @@ class GeometricDetector:
                                              r.stairs.num_steps, -reports.index(r)))
         report.timing_ms = clock.finish()
         report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
-                        "hypothesis": report.extra["hypothesis"],
-                        "gravity_camera": _rounded(-up / np.linalg.norm(up)),
-                        "edges_floor_m": report.extra["edges_floor_m"]}
+                        "gravity_camera": _rounded(-up / np.linalg.norm(up)), **report.extra}
         return report
 
     # ------------------------------------------------------------------ levels and floor
@@ -418,10 +428,12 @@ class GeometricDetector:
         floor_z = levels[floor].height_m
         rows, cols = jumps
         p = grid[rows + 2, cols].astype(float)
+        edge_xy = _edge_before_jump(grid, rows, cols)  # for distances; p finds the lines
         beyond_z = grid[rows, cols, 2].astype(float)  # what each jump lands on
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
-        p, depth_below, beyond_z = p[keep], depth_below[keep], beyond_z[keep]
+        p, edge_xy, depth_below, beyond_z = (p[keep], edge_xy[keep], depth_below[keep],
+                                             beyond_z[keep])
         if len(p) < 2 * self.min_edge_points:
             return None
         lab = _nosing_comb(depth_below, self.min_rise_m, self.max_rise_m,
@@ -448,7 +460,8 @@ class GeometricDetector:
             if k > 0:
                 z = p[lab == k, 2][keep]
                 nosing_levels.append(Level(*_median_se(z), len(z)))
-            edges.append(Edge(*_median_se(g[keep] @ travel), lateral, int(keep.sum())))
+            edges.append(Edge(*_median_se(edge_xy[lab == k][keep] @ travel), lateral,
+                              int(keep.sum())))
         if not edges:
             return None
         # Keep the regular part of the flight: plausible runs (flying pixels just behind a
@@ -460,8 +473,10 @@ class GeometricDetector:
             # One nosing: its rise is the drop its jumps land on, where they agree on one
             # within a step's range (landings far beyond scatter with noise and tilt);
             # else the best-populated level a step below, where the points show one.
-            drop = floor_z - beyond_z[lab == 0][inliers[0]]
-            drop = drop[np.isfinite(drop) & (drop >= self.min_rise_m) & (drop <= self.max_rise_m)]
+            all_drops = floor_z - beyond_z[lab == 0][inliers[0]]
+            all_drops = all_drops[np.isfinite(all_drops)]
+            deep_drop = all_drops > self.max_rise_m
+            drop = all_drops[(all_drops >= self.min_rise_m) & ~deep_drop]
             rise = _densest(drop, 0.03) if len(drop) >= self.min_edge_points else np.nan
             near = np.abs(drop - rise) <= 0.03
             below = [lev for lev in levels
@@ -470,12 +485,97 @@ class GeometricDetector:
                 # Landings beyond are few and far: at least 1.5 cm of honest uncertainty.
                 nosing_levels.append(Level(floor_z - rise, max(0.015, _median_se(drop[near])[1]),
                                            int(near.sum())))
+            elif deep_drop.sum() >= max(self.min_edge_points, len(drop)):
+                # Seen from afar, the rays over the edge miss the lower treads and land far
+                # below (the flight's foot, a wall): a drop-off deeper than a step, whose
+                # rise this frame cannot tell.
+                return {"hypothesis": hypothesis, "direction": "down", "travel": travel,
+                        "edges": edges, "levels": nosing_levels, "level_k": [0],
+                        "drop_at_least_m": float(np.percentile(all_drops[deep_drop], 10))}
             elif below:
                 nosing_levels.append(max(below, key=lambda lev: lev.count))
             else:
                 return None
         return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
+
+    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray, floor_z: float, fx: float
+                      ) -> dict | None:
+        """Ascending stairs from their risers alone: far away or from a low camera, treads
+        above eye height are unseen and those below are slivers, but riser k fills the
+        height band [k R, (k + 1) R] above the floor at one distance, s_0 + k T. For each
+        candidate R the non-flat points (``steep``, of the (h, w, 3) grid ``pts``) are cut
+        into such bands (their outer 15 % left out: nosings and treads lie there); the R
+        whose bands each pile up at one distance, one run further per band, from the
+        floor up, wins. Points pile up along the travel direction found by the Hough
+        search over 8 cm height slices. None without at least three risers."""
+        p = pts[steep]
+        dz = p[:, 2] - floor_z
+        p, dz = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)], dz[(dz > 0.02) & (dz < 16 * self.max_rise_m)]
+        if len(p) < 20 * self.min_edge_points:
+            return None
+        if len(p) > 2500:  # plenty for the band statistics; keeps this stage cheap
+            pick = np.linspace(0, len(p) - 1, 2500).astype(np.intp)
+            p, dz = p[pick], dz[pick]
+        q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
+        groups = [q[slices == i] for i in np.unique(slices)]
+        lines = _edge_lines([g for g in groups if len(g) >= self.min_edge_points])
+        if lines is None:
+            return None
+        travel = lines[0] if lines[0][0] > 0 else -lines[0]
+        s = p[:, :2] @ travel
+        # Band statistics tolerate the D435 noise at the flight's range (row-averaged).
+        sigma = float(stereo_depth_sigma_m(np.median(s), fx)) / np.sqrt(self.smooth_px)
+        tol = max(0.03, 2.0 * sigma)
+        bin_m = tol / 2.0
+        s_bin = np.floor((s - s.min()) / bin_m).astype(np.intp)
+        nb = int(s_bin.max()) + 3
+        best = None
+        # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
+        for rise in np.arange(self.search_run_min_rise_m, self.max_rise_m + 1e-9, 0.005):
+            band = np.floor(dz / rise).astype(np.intp)
+            frac = dz / rise - band
+            core = (frac > 0.15) & (frac < 0.85)
+            hist = np.bincount(band[core] * nb + s_bin[core],
+                               minlength=(band.max() + 1) * nb).reshape(-1, nb)
+            window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
+            mode_bin = window.argmax(axis=1)
+            inliers = window.max(axis=1)
+            totals = hist.sum(axis=1)
+            modes = s.min() + (mode_bin + 1.5) * bin_m
+            n, score = 0, 0.0
+            while (n < len(modes) and inliers[n] >= self.min_edge_points
+                   and (n == 0 or (self.min_run_m <= modes[n] - modes[n - 1] <= self.max_run_m
+                                   and (n < 2 or abs(modes[n] - modes[n - 1] - (modes[1] - modes[0]))
+                                        <= 0.35 * (modes[1] - modes[0]) + tol)))):
+                score += inliers[n] - 0.5 * (totals[n] - inliers[n])
+                n += 1
+            # Most points of the bands pile up at their risers (a slope or a wall spreads
+            # them): a positive score.
+            if n >= 3 and score > 0 and (best is None or score > best[0]):
+                best = (score, float(rise), n, modes[:n])
+        if best is None:
+            return None
+        _, rise, n, modes = best
+        side = np.array([-travel[1], travel[0]])
+        t = p[:, :2] @ side
+        edges, levels = [], [Level(floor_z, 0.0, 0)]
+        for k, mode in enumerate(modes):
+            at = np.abs(s - mode) <= tol
+            on = at & (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
+            edges.append(Edge(*_median_se(s[on]), _lateral_range(t[on]), int(on.sum())))
+            if k + 1 < n:
+                # The riser's top (the next tread's height): the highest of its points
+                # below the next riser's distance; the last riser's top is not known.
+                top = dz[at & (s < 0.5 * (mode + modes[k + 1]))
+                         & (dz > (k + 0.5) * rise) & (dz < (k + 1.3) * rise)]
+                if len(top) < self.min_edge_points:
+                    return None
+                levels.append(Level(floor_z + float(np.percentile(top, 95)),
+                                    max(0.005, float(np.std(top)) / np.sqrt(len(top))),
+                                    len(top)))
+        return {"hypothesis": "risers", "direction": "up", "travel": travel, "edges": edges,
+                "levels": levels, "level_k": list(range(len(levels)))}
 
     def _extend(self, valid_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
@@ -568,8 +668,71 @@ class GeometricDetector:
             return "levels stacked at one distance"
         model = self._regular_part(model)
         edges: list[Edge] = model["edges"]
-        levels: list[Level] = model["levels"]
         direction = model["direction"]
+        n = len(edges)
+        drop = model.get("drop_at_least_m")
+        if drop is None:
+            fit = self._rise_and_run(model)
+            if isinstance(fit, str):
+                return fit
+            rise, rise_se, rises, run, run_se, runs = fit
+        widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
+        travel = model["travel"]
+        heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
+        heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
+            else heading  # SPEC range (-90, 90]
+        if edges[0].distance_m > self.max_distance_m:
+            return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
+        if abs(heading) > self.max_heading_deg:
+            return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
+        if n == 1 and ((drop is None and not self.single_step_min_rise_m <= rise
+                        <= self.single_step_max_rise_m)
+                       or widths[0] < self.single_step_min_width_m
+                       or abs(heading) > self.single_step_max_heading_deg
+                       or edges[0].points < self.single_step_min_points
+                       or edges[0].distance_m > self.single_step_max_distance_m[
+                           0 if direction == "up" else 1]):
+            return "a single edge that is no step hazard"
+        side = np.array([-travel[1], travel[0]])
+        extra = {"hypothesis": model["hypothesis"]}
+        if drop is not None:
+            # A drop-off of unknown rise: the edge alone, and how deep the drop is at least.
+            stairs = StairModel(direction=direction, num_steps=1, width_m=float(widths[0]),
+                                first_step=FirstStep(distance_m=float(edges[0].distance_m),
+                                                     heading_deg=heading))
+            confidence = _confidence(1, None, None, edges)
+            edge_lines = [[[float(c) for c in (edges[0].distance_m * travel + lat * side)] + [0.0]
+                           for lat in edges[0].lateral_m]]
+            extra["drop_at_least_m"] = round(drop, 3)
+        else:
+            sign = 1.0 if direction == "up" else -1.0
+            steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
+                          run_m=float(runs[i]) if i < len(runs) else None,
+                          edge_distance_m=float(edges[i].distance_m)) for i in range(n)]
+            stairs = StairModel(
+                direction=direction, num_steps=n, riser_height_m=float(rise),
+                riser_height_std_m=float(rise_se),
+                tread_depth_m=None if run is None else float(run),
+                tread_depth_std_m=None if run_se is None else float(run_se),
+                width_m=float(max(widths)),
+                first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
+                                     rise_m=steps[0].rise_m),
+                steps=steps)
+            confidence = _confidence(n, rise, run, edges)
+            edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)]
+                           + [sign * i * rise] for lat in e.lateral_m]
+                          for i, e in enumerate(edges)]
+        extra["edges_floor_m"] = _rounded(edge_lines)
+        return StairReport(label=direction, method=self.name, stairs=stairs,
+                           confidence=confidence, source=frame.source or None,
+                           frame=frame.index, camera_height_m=float(camera_height), extra=extra)
+
+    def _rise_and_run(self, model: dict):
+        """Rise and run of a flight hypothesis fitted over its levels and edges: (rise, its
+        standard error, the rise at each edge, run or None, its standard error, the runs
+        between edges), or why they are not a plausible flight."""
+        edges: list[Edge] = model["edges"]
+        levels: list[Level] = model["levels"]
         n = len(edges)
         ks = np.array(model["level_k"], dtype=float)
         heights = np.array([lev.height_m for lev in levels])
@@ -603,44 +766,7 @@ class GeometricDetector:
         lo, hi = self.step_rule_range_m
         if n >= 2 and not lo <= 2 * rise + run <= hi:
             return f"2R + T = {2 * rise + run:.2f} m outside {lo}-{hi} m"
-        widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
-        travel = model["travel"]
-        heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
-        heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
-            else heading  # SPEC range (-90, 90]
-        if edges[0].distance_m > self.max_distance_m:
-            return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
-        if abs(heading) > self.max_heading_deg:
-            return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
-        if n == 1 and (not self.single_step_min_rise_m <= rise <= self.single_step_max_rise_m
-                       or widths[0] < self.single_step_min_width_m
-                       or abs(heading) > self.single_step_max_heading_deg
-                       or edges[0].points < self.single_step_min_points
-                       or edges[0].distance_m > self.single_step_max_distance_m[
-                           0 if direction == "up" else 1]):
-            return "a single edge that is no step hazard"
-        sign = 1.0 if direction == "up" else -1.0
-        steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
-                      run_m=float(runs[i]) if i < len(runs) else None,
-                      edge_distance_m=float(edges[i].distance_m)) for i in range(n)]
-        stairs = StairModel(
-            direction=direction, num_steps=n, riser_height_m=float(rise),
-            riser_height_std_m=float(rise_se),
-            tread_depth_m=None if run is None else float(run),
-            tread_depth_std_m=None if run_se is None else float(run_se),
-            width_m=float(max(widths)),
-            first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
-                                 rise_m=steps[0].rise_m),
-            steps=steps)
-        confidence = _confidence(n, rise, run, edges)
-        side = np.array([-travel[1], travel[0]])
-        edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)] + [sign * i * rise]
-                       for lat in e.lateral_m] for i, e in enumerate(edges)]
-        return StairReport(label=direction, method=self.name, stairs=stairs,
-                           confidence=confidence, source=frame.source or None,
-                           frame=frame.index, camera_height_m=float(camera_height),
-                           extra={"hypothesis": model["hypothesis"],
-                                  "edges_floor_m": _rounded(edge_lines)})
+        return rise, rise_se, rises, run, run_se, runs
 
 
 # ---------------------------------------------------------------------- small helpers
@@ -795,6 +921,28 @@ def _occluding_jumps(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         jump = ((far - near > np.maximum(0.06, 0.1 * near))
                 & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
     return np.nonzero(jump)
+
+
+def _edge_before_jump(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """(N, 2) floor-frame x, y of the edge where each occluding jump's near surface ends
+    (``rows``, ``cols``: the far sides, from :func:`_occluding_jumps`; its near side, two
+    rows below, otherwise): the last point on that surface (the row between, where it is
+    not a flying pixel) advanced by half a row's step on the surface, since the edge lies
+    on average half-way to the next row. Far away one grid row spans centimetres."""
+    h = grid.shape[0]
+    near = grid[rows + 2, cols].astype(float)
+    between = grid[rows + 1, cols].astype(float)
+    with np.errstate(invalid="ignore"):
+        on = np.abs(between[:, 2] - near[:, 2]) < 0.03  # NaN compares False
+    last = np.where(on[:, None], between, near)
+    before = np.where(on[:, None], near, grid[np.minimum(rows + 3, h - 1), cols])
+    radial = np.hypot(last[:, 0], last[:, 1])
+    advance = radial - np.hypot(before[:, 0], before[:, 1])
+    with np.errstate(invalid="ignore"):
+        # A sliver of tread one row deep has no row before it on the same surface.
+        ok = (np.abs(before[:, 2] - last[:, 2]) < 0.03) & (advance > 0) & (advance < 0.5)
+    half_step = np.where(ok, 0.5 * np.where(ok, advance, 0.0), 0.0)
+    return last[:, :2] * (1.0 + half_step / np.maximum(radial, 1e-6))[:, None]
 
 
 def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
@@ -981,12 +1129,14 @@ def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray) -> tuple[float, float
     return float(slope), float(se)
 
 
-def _confidence(n_edges: int, rise: float, run: float | None, edges: list[Edge]) -> float:
+def _confidence(n_edges: int, rise: float | None, run: float | None, edges: list[Edge]
+                ) -> float:
     """How sure the detection is, from the evidence: edges seen, points on them and how
-    well rise and run fit building norms (2R + T near 0.63 m)."""
+    well rise and run fit building norms (2R + T near 0.63 m); a drop-off deeper than a
+    step (``rise`` None) counts as one edge."""
     score = -1.0 + 1.2 * min(n_edges, 4) + 0.4 * np.log1p(min(e.points for e in edges))
     if run is not None:
         score -= 8.0 * max(0.0, abs(2 * rise + run - 0.63) - 0.07)
-    elif rise < 0.14:
+    elif rise is not None and rise < 0.14:
         score -= 1.0
     return float(1.0 / (1.0 + np.exp(-score)))
