@@ -230,8 +230,7 @@ class GeometricDetector:
             if averaged is not None:
                 outcomes.append(self._report(averaged, camera_height, frame))
         if not any(isinstance(r, StairReport) and r.label == "up" for r in outcomes):
-            risers = self._riser_flight(pts, valid & ~flat, levels[floor].height_m,
-                                        intrinsics.fx)
+            risers = self._riser_flight(pts, valid & ~flat, levels[floor], intrinsics.fx)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
         lap("model")
@@ -499,7 +498,7 @@ class GeometricDetector:
         return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
                 "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
 
-    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray, floor_z: float, fx: float
+    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray, floor: Level, fx: float
                       ) -> dict | None:
         """Ascending stairs from their risers alone: far away or from a low camera, treads
         above eye height are unseen and those below are slivers, but riser k fills the
@@ -508,10 +507,12 @@ class GeometricDetector:
         into such bands (their outer 15 % left out: nosings and treads lie there); the R
         whose bands each pile up at one distance, one run further per band, from the
         floor up, wins. Points pile up along the travel direction found by the Hough
-        search over 8 cm height slices. None without at least three risers."""
+        search over 8 cm height slices. ``fx``: the focal length (px), for the noise.
+        None without at least three risers."""
         p = pts[steep]
-        dz = p[:, 2] - floor_z
-        p, dz = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)], dz[(dz > 0.02) & (dz < 16 * self.max_rise_m)]
+        dz = p[:, 2] - floor.height_m
+        above = (dz > 0.02) & (dz < 16 * self.max_rise_m)
+        p, dz = p[above], dz[above]
         if len(p) < 20 * self.min_edge_points:
             return None
         if len(p) > 2500:  # plenty for the band statistics; keeps this stage cheap
@@ -543,15 +544,10 @@ class GeometricDetector:
             inliers = window.max(axis=1)
             totals = hist.sum(axis=1)
             modes = s.min() + (mode_bin + 1.5) * bin_m
-            n, score = 0, 0.0
-            while (n < len(modes) and inliers[n] >= self.min_edge_points
-                   and (n == 0 or (self.min_run_m <= modes[n] - modes[n - 1] <= self.max_run_m
-                                   and (n < 2 or abs(modes[n] - modes[n - 1] - (modes[1] - modes[0]))
-                                        <= 0.35 * (modes[1] - modes[0]) + tol)))):
-                score += inliers[n] - 0.5 * (totals[n] - inliers[n])
-                n += 1
+            n = self._riser_chain(modes, inliers, tol)
             # Most points of the bands pile up at their risers (a slope or a wall spreads
             # them): a positive score.
+            score = float(np.sum(inliers[:n] - 0.5 * (totals[:n] - inliers[:n])))
             if n >= 3 and score > 0 and (best is None or score > best[0]):
                 best = (score, float(rise), n, modes[:n])
         if best is None:
@@ -559,7 +555,7 @@ class GeometricDetector:
         _, rise, n, modes = best
         side = np.array([-travel[1], travel[0]])
         t = p[:, :2] @ side
-        edges, levels = [], [Level(floor_z, 0.0, 0)]
+        edges, levels = [], [floor]
         for k, mode in enumerate(modes):
             at = np.abs(s - mode) <= tol
             on = at & (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
@@ -571,11 +567,26 @@ class GeometricDetector:
                          & (dz > (k + 0.5) * rise) & (dz < (k + 1.3) * rise)]
                 if len(top) < self.min_edge_points:
                     return None
-                levels.append(Level(floor_z + float(np.percentile(top, 95)),
+                levels.append(Level(floor.height_m + float(np.percentile(top, 95)),
                                     max(0.005, float(np.std(top)) / np.sqrt(len(top))),
                                     len(top)))
         return {"hypothesis": "risers", "direction": "up", "travel": travel, "edges": edges,
                 "levels": levels, "level_k": list(range(len(levels)))}
+
+    def _riser_chain(self, modes: np.ndarray, inliers: np.ndarray, tol: float) -> int:
+        """How many height bands, from the floor up, make a flight: each with at least
+        ``min_edge_points`` at its distance ``modes[k]``, each a plausible run beyond the
+        one before and within 35 % (plus ``tol``) of the first run."""
+        n = 0
+        while n < len(modes) and inliers[n] >= self.min_edge_points:
+            if n >= 1:
+                run = modes[n] - modes[n - 1]
+                if not self.min_run_m <= run <= self.max_run_m:
+                    break
+                if n >= 2 and abs(run - (modes[1] - modes[0])) > 0.35 * (modes[1] - modes[0]) + tol:
+                    break
+            n += 1
+        return n
 
     def _extend(self, valid_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
