@@ -10,6 +10,7 @@ import pytest
 
 from stairsense.cli import main
 from stairsense.errors import InputError
+from stairsense.geometry import voxel_downsample
 from stairsense.geometry.frames import gravity_from_rotation, rotation_from_pitch_roll
 from stairsense.methods import get_detector
 from stairsense.methods.base import shipped_model_path
@@ -24,7 +25,6 @@ from stairsense.methods.pointnet import (
     prepare_cloud,
     sample_fixed,
     voxel_cloud,
-    voxel_downsample,
 )
 from stairsense.train.pointnet import Augmentation, VoxelClouds, batch_clouds, stratified_split
 from stairsense.types import CameraIntrinsics, Frame

@@ -11,6 +11,7 @@ from stairsense.geometry.pointcloud import (
     normalized_coordinates,
     pixel_rays,
     project_points,
+    voxel_downsample,
 )
 
 __all__ = [
@@ -22,4 +23,5 @@ __all__ = [
     "pixel_rays",
     "project_points",
     "rotation_from_pitch_roll",
+    "voxel_downsample",
 ]

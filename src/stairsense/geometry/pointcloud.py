@@ -1,4 +1,5 @@
-"""Organized point clouds from depth images, and projection back into the image."""
+"""Point clouds: organized ones from depth images, projection back into the image, and
+voxel down-sampling."""
 
 from __future__ import annotations
 
@@ -52,3 +53,20 @@ def project_points(points_m: np.ndarray, intrinsics: CameraIntrinsics) -> np.nda
     u = intrinsics.fx * p[..., 0] / z + intrinsics.cx
     v = intrinsics.fy * p[..., 1] / z + intrinsics.cy
     return np.stack([u, v], axis=-1)
+
+
+def voxel_downsample(points_m: np.ndarray, voxel_size_m: float) -> np.ndarray:
+    """(M, 3) float32: one point per occupied cube of side ``voxel_size_m`` (a grid aligned
+    with the axes, a corner at the origin), the centroid of the (N, 3) ``points_m`` in it;
+    sorted by voxel (x index, then y, then z), so the result is deterministic."""
+    p = np.asarray(points_m, dtype=np.float64)
+    if len(p) == 0:
+        return np.empty((0, 3), np.float32)
+    cells = np.floor(p / voxel_size_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    extent = cells.max(axis=0) + 1
+    key = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    sums = np.stack([np.bincount(inverse, weights=p[:, k], minlength=len(counts))
+                     for k in range(3)], axis=1)
+    return (sums / counts[:, None]).astype(np.float32)

@@ -73,6 +73,7 @@ from stairsense.geometry.organized import (
     row_differences,
     smooth_along_rows,
 )
+from stairsense.geometry.pointcloud import voxel_downsample
 from stairsense.geometry.stereo import stereo_depth_sigma_m
 from stairsense.methods.base import StageClock, none_report
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
@@ -217,7 +218,7 @@ class GeometricDetector:
                 models.append(self._flight(pts, valid_pts, diff, transitions, vertical,
                                            levels, chain, direction))
         jumps = _occluding_jumps(pts)
-        models.append(self._nosing_flight(pts, raw, jumps, levels, floor, "nosings"))
+        models.append(self._nosing_flight(raw, raw, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
         outcomes = [self._report(m, camera_height, frame) for m in models]
@@ -226,14 +227,18 @@ class GeometricDetector:
         # where the raw ones make no plausible flight.
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
-            averaged = self._nosing_flight(pts, pts, jumps, levels, floor, "nosings-averaged")
+            averaged = self._nosing_flight(raw, pts, jumps, levels, floor, "nosings-averaged")
             if averaged is not None:
                 outcomes.append(self._report(averaged, camera_height, frame))
-        if not any(isinstance(r, StairReport) and r.label == "up" for r in outcomes):
+        lap("model")
+        # Risers only where nothing else is plausible that they could beat (descending
+        # nosings win over any flight).
+        if not any(isinstance(r, StairReport) and (r.label == "up" or r.extra["hypothesis"]
+                                                   != "levels") for r in outcomes):
             risers = self._riser_flight(pts, valid & ~flat, levels[floor], intrinsics.fx)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
-        lap("model")
+        lap("risers")
         if not outcomes:
             return none("no step edges", camera_height)
         reports = [r for r in outcomes if isinstance(r, StairReport)]
@@ -415,20 +420,21 @@ class GeometricDetector:
                  "level_k": [k for _, k in kept]}
         return self._extend(valid_pts, model)
 
-    def _nosing_flight(self, pts: np.ndarray, grid: np.ndarray, jumps, levels: list[Level],
+    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, jumps, levels: list[Level],
                        floor: int, hypothesis: str) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
         occluding edge (``jumps``, from :func:`_occluding_jumps`). Their near sides pile up
         at heights 0, -R, -2R, ... below the floor; each pile is one nosing line. The points
-        come from ``grid``: the unsmoothed one gives exact positions, the row-averaged
-        ``pts`` more of them (averaging along a row that crosses an oblique nosing pulls its
-        points down and away)."""
+        come from ``grid``: the unsmoothed ``raw`` one gives exact positions, the
+        row-averaged one more of them (averaging along a row that crosses an oblique nosing
+        pulls its points down and away); what the jumps land on always comes from ``raw``
+        (averaged, the landing mixes with the floor beside it)."""
         floor_z = levels[floor].height_m
         rows, cols = jumps
         p = grid[rows + 2, cols].astype(float)
         edge_xy = _edge_before_jump(grid, rows, cols)  # for distances; p finds the lines
-        beyond_z = grid[rows, cols, 2].astype(float)  # what each jump lands on
+        beyond_z = raw[rows, cols, 2].astype(float)  # what each jump lands on
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
         p, edge_xy, depth_below, beyond_z = (p[keep], edge_xy[keep], depth_below[keep],
@@ -511,82 +517,128 @@ class GeometricDetector:
         None without at least three risers."""
         p = pts[steep]
         dz = p[:, 2] - floor.height_m
-        above = (dz > 0.02) & (dz < 16 * self.max_rise_m)
-        p, dz = p[above], dz[above]
+        above = (dz > 0.02) & (dz < 16 * self.max_rise_m) & np.isfinite(p[:, 0])
+        p = p[above]
+        if len(p) > 8000:  # plenty for the band statistics; keeps this stage cheap
+            p = p[np.linspace(0, len(p) - 1, 8000).astype(np.intp)]
+        # One point per 3 cm voxel: near things (a post, a wall beside the camera) have
+        # many more pixels per square metre than the far risers; surface counts, not pixels.
+        p = voxel_downsample(p, 0.03).astype(float)
         if len(p) < 20 * self.min_edge_points:
             return None
-        if len(p) > 2500:  # plenty for the band statistics; keeps this stage cheap
-            pick = np.linspace(0, len(p) - 1, 2500).astype(np.intp)
-            p, dz = p[pick], dz[pick]
+        dz = p[:, 2] - floor.height_m
+        # Line windows and band statistics tolerate the D435 noise at the flight's range
+        # (row-averaged).
+        sigma = float(stereo_depth_sigma_m(np.median(np.hypot(p[:, 0], p[:, 1])), fx))
+        tol = max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
         q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
         groups = [q[slices == i] for i in np.unique(slices)]
-        lines = _edge_lines([g for g in groups if len(g) >= self.min_edge_points])
+        lines = _edge_lines([g for g in groups if len(g) >= self.min_edge_points],
+                            window_m=tol, max_angle_deg=self.max_heading_deg)
         if lines is None:
             return None
         travel = lines[0] if lines[0][0] > 0 else -lines[0]
         s = p[:, :2] @ travel
-        # Band statistics tolerate the D435 noise at the flight's range (row-averaged).
-        sigma = float(stereo_depth_sigma_m(np.median(s), fx)) / np.sqrt(self.smooth_px)
-        tol = max(0.03, 2.0 * sigma)
-        bin_m = tol / 2.0
-        s_bin = np.floor((s - s.min()) / bin_m).astype(np.intp)
-        nb = int(s_bin.max()) + 3
-        best = None
         # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
-        for rise in np.arange(self.search_run_min_rise_m, self.max_rise_m + 1e-9, 0.005):
-            band = np.floor(dz / rise).astype(np.intp)
-            frac = dz / rise - band
-            core = (frac > 0.15) & (frac < 0.85)
-            hist = np.bincount(band[core] * nb + s_bin[core],
-                               minlength=(band.max() + 1) * nb).reshape(-1, nb)
-            window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
-            mode_bin = window.argmax(axis=1)
-            inliers = window.max(axis=1)
-            totals = hist.sum(axis=1)
-            modes = s.min() + (mode_bin + 1.5) * bin_m
-            n = self._riser_chain(modes, inliers, tol)
-            # Most points of the bands pile up at their risers (a slope or a wall spreads
-            # them): a positive score.
-            score = float(np.sum(inliers[:n] - 0.5 * (totals[:n] - inliers[:n])))
-            if n >= 3 and score > 0 and (best is None or score > best[0]):
-                best = (score, float(rise), n, modes[:n])
+        # Rises 1 cm apart, then 2.5 mm apart around the best.
+        best = self._best_riser_bands(np.arange(self.search_run_min_rise_m,
+                                                self.max_rise_m + 1e-9, 0.01), dz, s, tol)
+        if best is not None:
+            fine = np.arange(best[1] - 0.0075, best[1] + 0.0076, 0.0025)
+            best = self._best_riser_bands(fine[(fine >= self.search_run_min_rise_m)
+                                               & (fine <= self.max_rise_m)], dz, s, tol)
         if best is None:
             return None
         _, rise, n, modes = best
         side = np.array([-travel[1], travel[0]])
         t = p[:, :2] @ side
         edges, levels = [], [floor]
+        # Riser by riser while each is well seen and its top (the next tread's height:
+        # the highest of its points below the next riser's distance) lies one regular rise
+        # above the last; the last riser's top is not known.
         for k, mode in enumerate(modes):
             at = np.abs(s - mode) <= tol
             on = at & (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
+            if on.sum() < 2 * self.min_edge_points:
+                break
             edges.append(Edge(*_median_se(s[on]), _lateral_range(t[on]), int(on.sum())))
-            if k + 1 < n:
-                # The riser's top (the next tread's height): the highest of its points
-                # below the next riser's distance; the last riser's top is not known.
-                top = dz[at & (s < 0.5 * (mode + modes[k + 1]))
-                         & (dz > (k + 0.5) * rise) & (dz < (k + 1.3) * rise)]
-                if len(top) < self.min_edge_points:
-                    return None
-                levels.append(Level(floor.height_m + float(np.percentile(top, 95)),
-                                    max(0.005, float(np.std(top)) / np.sqrt(len(top))),
-                                    len(top)))
+            if k + 1 == n:
+                break
+            top = dz[at & (s < 0.5 * (mode + modes[k + 1]))
+                     & (dz > (k + 0.5) * rise) & (dz < (k + 1.3) * rise)]
+            if len(top) < self.min_edge_points:
+                break
+            height = float(np.percentile(top, 95))
+            if abs(height - (levels[-1].height_m - floor.height_m) - rise) > 0.35 * rise:
+                break
+            levels.append(Level(floor.height_m + height,
+                                max(0.005, float(np.std(top)) / np.sqrt(len(top))), len(top)))
+        if len(edges) < 3:
+            return None
+        levels = levels[:len(edges)]
         return {"hypothesis": "risers", "direction": "up", "travel": travel, "edges": edges,
                 "levels": levels, "level_k": list(range(len(levels)))}
 
-    def _riser_chain(self, modes: np.ndarray, inliers: np.ndarray, tol: float) -> int:
-        """How many height bands, from the floor up, make a flight: each with at least
-        ``min_edge_points`` at its distance ``modes[k]``, each a plausible run beyond the
-        one before and within 35 % (plus ``tol``) of the first run."""
-        n = 0
-        while n < len(modes) and inliers[n] >= self.min_edge_points:
-            if n >= 1:
-                run = modes[n] - modes[n - 1]
-                if not self.min_run_m <= run <= self.max_run_m:
+    def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float):
+        """Of the candidate ``rises``, the one whose height bands (``dz``: heights above
+        the floor, ``s``: distances along the travel direction, (N,) each) make the best
+        flight of risers (:meth:`_riser_chain`): (score, rise, risers, their distances), or
+        None without three risers and a positive score."""
+        bin_m = tol / 2.0
+        s_bin = np.floor((s - s.min()) / bin_m).astype(np.intp)
+        nb = int(s_bin.max()) + 3
+        best = None
+        for rise in rises:
+            band = np.floor(dz / rise).astype(np.intp)
+            frac = dz / rise - band
+            core = (frac > 0.15) & (frac < 0.85)
+            hist = np.bincount(band[core] * nb + s_bin[core],
+                               minlength=(band.max() + 1) * nb).reshape(-1, nb)
+            window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
+            chain = self._riser_chain(window, bin_m, tol)
+            n = len(chain)
+            inliers = window[np.arange(n), chain]
+            # Most points of the bands pile up at their risers (a slope or a wall spreads
+            # them): a positive score.
+            score = float(np.sum(inliers - 0.5 * (hist.sum(axis=1)[:n] - inliers)))
+            if n >= 3 and score > 0 and (best is None or score > best[0]):
+                best = (score, float(rise), n, s.min() + (np.array(chain) + 1.5) * bin_m)
+        return best
+
+    def _riser_chain(self, window: np.ndarray, bin_m: float, tol: float) -> list[int]:
+        """The flight through height bands, from the floor up: for each band, the distance
+        bin (``window``: (bands, bins) points within a riser's width of each bin, bins
+        ``bin_m`` apart) with most points among those one plausible run beyond the band
+        before, and after the first run within 35 % (plus ``tol``) of it; until a band has
+        fewer than ``min_edge_points`` there. The strongest three starts in the floor's
+        band are tried (a wall or a post can outnumber the first riser); the chain with
+        most points wins. Returns its bins."""
+        first = window[0]
+        peak = ((first >= self.min_edge_points) & (first >= np.r_[0, first[:-1]])
+                & (first >= np.r_[first[1:], 0]))
+        starts = np.flatnonzero(peak)
+        best: list[int] = []
+        best_count = -1
+        for start in starts[np.argsort(-first[starts])][:3]:
+            chain = [int(start)]
+            while len(chain) < len(window):
+                prev = chain[-1]
+                lo, hi = prev + self.min_run_m / bin_m, prev + self.max_run_m / bin_m
+                if len(chain) >= 2:
+                    run = chain[1] - chain[0]
+                    slack = 0.35 * run + tol / bin_m
+                    lo, hi = max(lo, prev + run - slack), min(hi, prev + run + slack)
+                lo, hi = int(np.ceil(lo)), min(int(np.floor(hi)), window.shape[1] - 1)
+                if lo > hi:
                     break
-                if n >= 2 and abs(run - (modes[1] - modes[0])) > 0.35 * (modes[1] - modes[0]) + tol:
+                row = window[len(chain), lo:hi + 1]
+                if row.max() < self.min_edge_points:
                     break
-            n += 1
-        return n
+                chain.append(lo + int(np.argmax(row)))
+            count = int(window[np.arange(len(chain)), chain].sum())
+            if len(chain) > len(best) or (len(chain) == len(best) and count > best_count):
+                best, best_count = chain, count
+        return best
 
     def _extend(self, valid_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
@@ -701,8 +753,8 @@ class GeometricDetector:
                        or widths[0] < self.single_step_min_width_m
                        or abs(heading) > self.single_step_max_heading_deg
                        or edges[0].points < self.single_step_min_points
-                       or edges[0].distance_m > self.single_step_max_distance_m[
-                           0 if direction == "up" else 1]):
+                       or (drop is None and edges[0].distance_m > self.single_step_max_distance_m[
+                           0 if direction == "up" else 1])):
             return "a single edge that is no step hazard"
         side = np.array([-travel[1], travel[0]])
         extra = {"hypothesis": model["hypothesis"]}
@@ -868,15 +920,15 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
 
-def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False
-                ) -> tuple[np.ndarray, list[np.ndarray]] | None:
+def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False,
+                max_angle_deg: float = 80.0) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Parallel lines through 2-D point groups with outliers: a Hough search over the
-    normal direction (2 deg steps within +-80 deg of forward) for the direction along which
+    normal direction (2 deg steps within +-``max_angle_deg`` of forward) for the direction along which
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
     foot at floor height). Returns (unit normal, inlier mask per group) or None."""
-    angles = np.radians(np.arange(-80.0, 80.5, 2.0))
+    angles = np.radians(np.arange(-max_angle_deg, max_angle_deg + 0.5, 2.0))
     normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     score = np.zeros(len(angles))
     half = 0.5 * window_m

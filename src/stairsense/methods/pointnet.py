@@ -14,7 +14,7 @@ Pre-processing (:func:`prepare_cloud`), numpy only:
    the cloud into gravity-aligned axes (x forward, y left, z up, the SPEC floor frame's
    axes): gravity from the IMU, or estimated from the floor's normals without one.
 3. **Voxel down-sampling**: one point per occupied voxel of ``voxel_size_m``, at the
-   centroid of its points (:func:`voxel_downsample`).
+   centroid of its points (:func:`stairsense.geometry.voxel_downsample`).
 4. **Fixed size**: ``points`` of the voxel points drawn at random without replacement, or
    all of them and repeats when there are fewer (a repeated point changes nothing for
    PointNet's max pooling); fewer than ``min_points`` voxels give no estimate.
@@ -43,6 +43,7 @@ from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import grid_up
 from stairsense.geometry.organized import frame_depth_image, grid_points, grid_steps
+from stairsense.geometry.pointcloud import voxel_downsample
 from stairsense.methods.base import StageClock, label_report, none_report, shipped_model_path
 from stairsense.types import Frame, StairReport
 
@@ -84,23 +85,6 @@ class CloudParams:
 
 
 # ---------------------------------------------------------------------------- pre-processing
-def voxel_downsample(points_m: np.ndarray, voxel_size_m: float) -> np.ndarray:
-    """(M, 3) float32: one point per occupied cube of side ``voxel_size_m`` (a grid aligned
-    with the axes, a corner at the origin), the centroid of the (N, 3) ``points_m`` in it;
-    sorted by voxel (x index, then y, then z), so the result is deterministic."""
-    p = np.asarray(points_m, dtype=np.float64)
-    if len(p) == 0:
-        return np.empty((0, 3), np.float32)
-    cells = np.floor(p / voxel_size_m).astype(np.int64)
-    cells -= cells.min(axis=0)
-    extent = cells.max(axis=0) + 1
-    key = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    sums = np.stack([np.bincount(inverse, weights=p[:, k], minlength=len(counts))
-                     for k in range(3)], axis=1)
-    return (sums / counts[:, None]).astype(np.float32)
-
-
 def sample_fixed(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     """(n, 3): ``n`` of the (M, 3) ``points`` drawn without replacement when M >= n, else
     all M and ``n - M`` repeats drawn among them; ValueError when M is 0."""
