@@ -573,9 +573,11 @@ class GeometricDetector:
                 break
             levels.append(Level(floor.height_m + height,
                                 max(0.005, float(np.std(top)) / np.sqrt(len(top))), len(top)))
-        if len(edges) < 3:
+        # The risers' own distances must keep the regular run the bands were chained by.
+        n = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m, 0.35)
+        if n < 3:
             return None
-        levels = levels[:len(edges)]
+        edges, levels = edges[:n], levels[:n]
         return {"hypothesis": "risers", "direction": "up", "travel": travel, "edges": edges,
                 "levels": levels, "level_k": list(range(len(levels)))}
 
