@@ -144,6 +144,16 @@ def test_far_drop_off_is_down_even_when_its_rise_is_unseen():
             assert s.steps == [] and s.first_step.rise_m is None
 
 
+def test_kerbs_are_not_followed_into_flights():
+    """Forty rendered kerbs (5-12 cm): none is a stair. An edge too low to be a hazard
+    alone is not followed beyond itself on guesswork (two of these once were)."""
+    detector = GeometricDetector()
+    for index in range(40):
+        sim = generate.render_frame(12, index, "negatives", family="kerb")
+        assert sim.truth.label == "none"
+        assert detector.detect(sim.frame).label == "none", index
+
+
 @pytest.mark.parametrize("family", ["floor", "kerb", "ramp", "bench", "table", "bookshelf",
                                     "striped_wall", "corridor"])
 def test_hard_negatives_are_none(family):

@@ -47,7 +47,9 @@ floor is found):
    ``single_step_min_width_m`` wide (a step across a way, not a box on a table), seen in
    ``single_step_min_points`` columns, at most ``single_step_max_rise_m`` high, facing the
    camera within ``single_step_max_heading_deg`` and within ``single_step_max_distance_m``
-   (ascending, descending; farther, one edge alone is too often a shadow or a stripe).
+   (ascending, descending; farther, one edge alone is too often a shadow or a stripe); a
+   drop-off deeper than a step (what it lands on is direct evidence) up to
+   ``max_distance_m``.
    Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
 
@@ -657,8 +659,8 @@ class GeometricDetector:
         if (len(edges) < 2 and not up) or ks[-1] == 0:
             return model
         rise = abs(heights[-1] - heights[0]) / ks[-1]
-        if len(edges) < 2 and rise < self.search_run_min_rise_m:
-            return model  # a kerb-high edge is not followed on guesswork
+        if len(edges) < 2 and rise < self.single_step_min_rise_m:
+            return model  # an edge no hazard alone (a kerb) is not followed on guesswork
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
         p = valid_pts
