@@ -535,8 +535,15 @@ class GeometricDetector:
         tol = max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
         q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
         groups = [q[slices == i] for i in np.unique(slices)]
+        # Risers face the camera: within 50 deg of the bearing of the points (side walls
+        # and railings, seen edge-on, are not); within the heading limit.
+        bearing = float(np.degrees(np.arctan2(np.median(q[:, 1]), np.median(q[:, 0]))))
+        lo = max(-self.max_heading_deg, bearing - 50.0)
+        hi = min(self.max_heading_deg, bearing + 50.0)
+        if lo >= hi:
+            return None
         lines = _edge_lines([g for g in groups if len(g) >= self.min_edge_points],
-                            window_m=tol, max_angle_deg=self.max_heading_deg)
+                            window_m=tol, angles_deg=(lo, hi))
         if lines is None:
             return None
         travel = lines[0] if lines[0][0] > 0 else -lines[0]
@@ -925,14 +932,14 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
 
 
 def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False,
-                max_angle_deg: float = 80.0) -> tuple[np.ndarray, list[np.ndarray]] | None:
+                angles_deg=(-80.0, 80.0)) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Parallel lines through 2-D point groups with outliers: a Hough search over the
-    normal direction (2 deg steps within +-``max_angle_deg`` of forward) for the direction along which
+    normal direction (2 deg steps within ``angles_deg`` of forward) for the direction along which
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
     foot at floor height). Returns (unit normal, inlier mask per group) or None."""
-    angles = np.radians(np.arange(-max_angle_deg, max_angle_deg + 0.5, 2.0))
+    angles = np.radians(np.arange(angles_deg[0], angles_deg[1] + 0.5, 2.0))
     normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     score = np.zeros(len(angles))
     half = 0.5 * window_m
