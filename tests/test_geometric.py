@@ -144,6 +144,18 @@ def test_far_drop_off_is_down_even_when_its_rise_is_unseen():
             assert s.steps == [] and s.first_step.rise_m is None
 
 
+def test_a_drop_off_without_a_riser_follows_the_schema(validator):
+    """The SPEC leaves the riser and the steps optional: a drop-off of unseen rise omits
+    them rather than writing nulls."""
+    frame, _ = render_flight("down", D435Sensor(serial=1), distance_m=4.0, height_m=1.0,
+                             num_steps=8, riser_m=0.18, tread_m=0.28, heading_deg=5.0, seed=1)
+    report = GeometricDetector().detect(frame)
+    assert report.label == "down" and report.stairs.riser_height_m is None
+    stairs = report.to_dict()["stairs"]
+    assert "riser_height_m" not in stairs and "rise_m" not in stairs["first_step"]
+    validator.validate(report.to_dict())
+
+
 def test_kerbs_are_not_followed_into_flights():
     """Forty rendered kerbs (5-12 cm): none is a stair. An edge too low to be a hazard
     alone is not followed beyond itself on guesswork (two of these once were)."""
