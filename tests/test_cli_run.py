@@ -198,3 +198,20 @@ def test_demo_with_a_classifying_method(tmp_path, capsys):
                  "--no-progress"]) == 0
     printed = capsys.readouterr().out
     assert "pointnet: real sample frames" in printed and "None" not in printed
+
+
+def test_report_caption_says_what_a_user_hears():
+    """Captions (overlay, MCAP, Rerun) name the label, the steps (one step singular), the
+    distance and the riser only where the report has one."""
+    from stairsense.io.sinks import report_caption
+    from stairsense.types import FirstStep, StairModel, StairReport
+
+    drop = StairReport(label="down", method="geometric", confidence=0.81,
+                       stairs=StairModel(direction="down", num_steps=1,
+                                         first_step=FirstStep(3.95, 2.0)))
+    flight = StairReport(label="up", method="geometric", confidence=0.93,
+                         stairs=StairModel(direction="up", num_steps=6, riser_height_m=0.17,
+                                           first_step=FirstStep(2.1, -7.5)))
+    assert report_caption(drop) == "stairs down, 1 step, 3.95 m (0.81)"
+    assert report_caption(flight) == "stairs up, 6 steps, 2.10 m, riser 17.0 cm (0.93)"
+    assert report_caption(StairReport(label="none", method="geometric")) == "no stairs"

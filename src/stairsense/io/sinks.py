@@ -56,7 +56,7 @@ def report_caption(report: StairReport) -> str:
     s = report.stairs
     text = "no stairs" if s is None else f"stairs {s.direction}"
     if s is not None and s.num_steps is not None:
-        text += f", {s.num_steps} steps"
+        text += f", {s.num_steps} step{'' if s.num_steps == 1 else 's'}"
     if s is not None and s.first_step is not None:
         text += f", {s.first_step.distance_m:.2f} m"
     if s is not None and s.riser_height_m is not None:
