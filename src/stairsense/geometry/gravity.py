@@ -53,3 +53,13 @@ def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     every other normal voting); None when no plausible floor is seen."""
     normals = grid_normals(smooth_along_rows(grid, smooth_px), 2)
     return estimate_up(normals[::2, ::2].reshape(-1, 3))[0]
+
+
+def frame_up(gravity, grid: np.ndarray | None, smooth_px: int = 5
+             ) -> tuple[np.ndarray | None, str]:
+    """The up direction (camera frame) of a frame and where it came from: ``"imu"``, minus
+    the frame's unit ``gravity`` when it has one, else ``"estimated"`` by :func:`grid_up`
+    over its organized (h, w, 3) ``grid`` (None without a grid or a plausible floor)."""
+    if gravity is not None:
+        return -np.asarray(gravity, dtype=float), "imu"
+    return (None if grid is None else grid_up(grid, smooth_px)), "estimated"

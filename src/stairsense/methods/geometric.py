@@ -67,7 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stairsense.geometry.frames import floor_from_camera_rotation
-from stairsense.geometry.gravity import grid_up
+from stairsense.geometry.gravity import frame_up
 from stairsense.geometry.organized import (
     frame_depth_image,
     grid_points,
@@ -172,13 +172,9 @@ class GeometricDetector:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")
         lap("points")
 
-        if frame.gravity is not None:
-            up, gravity_source = -np.asarray(frame.gravity, dtype=float), "imu"
-        else:
-            up = grid_up(cam, self.smooth_px)
-            gravity_source = "estimated"
-            if up is None:
-                return none("no surface that could be the floor (gravity not found)")
+        up, gravity_source = frame_up(frame.gravity, cam, self.smooth_px)
+        if up is None:
+            return none("no surface that could be the floor (gravity not found)")
         if abs(up[2]) > np.cos(np.radians(2.0)) * np.linalg.norm(up):
             return none("the camera looks straight up or down: the floor frame's forward "
                         "axis (the optical axis on the floor) is undefined")
@@ -434,13 +430,12 @@ class GeometricDetector:
         (averaged, the landing mixes with the floor beside it)."""
         floor_z = levels[floor].height_m
         rows, cols = jumps
-        p = grid[rows + 2, cols].astype(float)
-        edge_xy = _edge_before_jump(grid, rows, cols)  # for distances; p finds the lines
-        beyond_z = raw[rows, cols, 2].astype(float)  # what each jump lands on
+        p = grid[rows + 2, cols].astype(float)  # the near sides: they find the lines
         depth_below = floor_z - p[:, 2]
         keep = (depth_below > -0.03) & (depth_below < 2.6)
-        p, edge_xy, depth_below, beyond_z = (p[keep], edge_xy[keep], depth_below[keep],
-                                             beyond_z[keep])
+        rows, cols, p, depth_below = rows[keep], cols[keep], p[keep], depth_below[keep]
+        edge_xy = _edge_before_jump(grid, rows, cols, p)  # where the edges are
+        beyond_z = raw[rows, cols, 2].astype(float)  # what each jump lands on
         if len(p) < 2 * self.min_edge_points:
             return None
         lab = _nosing_comb(depth_below, self.min_rise_m, self.max_rise_m,
@@ -519,8 +514,7 @@ class GeometricDetector:
         None without at least three risers."""
         p = pts[steep]
         dz = p[:, 2] - floor.height_m
-        above = (dz > 0.02) & (dz < 16 * self.max_rise_m) & np.isfinite(p[:, 0])
-        p = p[above]
+        p = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)]  # NaN compares False
         if len(p) > 8000:  # plenty for the band statistics; keeps this stage cheap
             p = p[np.linspace(0, len(p) - 1, 8000).astype(np.intp)]
         # One point per 3 cm voxel: near things (a post, a wall beside the camera) have
@@ -759,15 +753,16 @@ class GeometricDetector:
             return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
         if abs(heading) > self.max_heading_deg:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
-        if n == 1 and ((drop is None and not self.single_step_min_rise_m <= rise
-                        <= self.single_step_max_rise_m)
-                       or widths[0] < self.single_step_min_width_m
-                       or abs(heading) > self.single_step_max_heading_deg
-                       or edges[0].points < self.single_step_min_points
-                       or (drop is None and edges[0].distance_m > self.single_step_max_distance_m[
-                           0 if direction == "up" else 1])):
-            return "a single edge that is no step hazard"
-        side = np.array([-travel[1], travel[0]])
+        if n == 1:
+            # A drop-off deeper than a step is a hazard by what it lands on, at any range.
+            hazard = drop is not None or (
+                self.single_step_min_rise_m <= rise <= self.single_step_max_rise_m
+                and edges[0].distance_m
+                <= self.single_step_max_distance_m[0 if direction == "up" else 1])
+            if not (hazard and widths[0] >= self.single_step_min_width_m
+                    and abs(heading) <= self.single_step_max_heading_deg
+                    and edges[0].points >= self.single_step_min_points):
+                return "a single edge that is no step hazard"
         extra = {"hypothesis": model["hypothesis"]}
         if drop is not None:
             # A drop-off of unknown rise: the edge alone, and how deep the drop is at least.
@@ -775,8 +770,7 @@ class GeometricDetector:
                                 first_step=FirstStep(distance_m=float(edges[0].distance_m),
                                                      heading_deg=heading))
             confidence = _confidence(1, None, None, edges)
-            edge_lines = [[[float(c) for c in (edges[0].distance_m * travel + lat * side)] + [0.0]
-                           for lat in edges[0].lateral_m]]
+            edge_z = [0.0]
             extra["drop_at_least_m"] = round(drop, 3)
         else:
             sign = 1.0 if direction == "up" else -1.0
@@ -793,9 +787,10 @@ class GeometricDetector:
                                      rise_m=steps[0].rise_m),
                 steps=steps)
             confidence = _confidence(n, rise, run, edges)
-            edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)]
-                           + [sign * i * rise] for lat in e.lateral_m]
-                          for i, e in enumerate(edges)]
+            edge_z = [sign * i * rise for i in range(n)]
+        side = np.array([-travel[1], travel[0]])
+        edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)] + [z]
+                       for lat in e.lateral_m] for e, z in zip(edges, edge_z)]
         extra["edges_floor_m"] = _rounded(edge_lines)
         return StairReport(label=direction, method=self.name, stairs=stairs,
                            confidence=confidence, source=frame.source or None,
@@ -997,14 +992,15 @@ def _occluding_jumps(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.nonzero(jump)
 
 
-def _edge_before_jump(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+def _edge_before_jump(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                      near: np.ndarray) -> np.ndarray:
     """(N, 2) floor-frame x, y of the edge where each occluding jump's near surface ends
-    (``rows``, ``cols``: the far sides, from :func:`_occluding_jumps`; its near side, two
-    rows below, otherwise): the last point on that surface (the row between, where it is
-    not a flying pixel) advanced by half a row's step on the surface, since the edge lies
-    on average half-way to the next row. Far away one grid row spans centimetres."""
+    (``rows``, ``cols``: the far sides, from :func:`_occluding_jumps`; ``near`` (N, 3):
+    the near sides, ``grid[rows + 2, cols]``): the last point on that surface (the row
+    between, where it is not a flying pixel, else the near side) advanced by half a row's
+    step on the surface, since the edge lies on average half-way to the next row. Far away
+    one grid row spans centimetres."""
     h = grid.shape[0]
-    near = grid[rows + 2, cols].astype(float)
     between = grid[rows + 1, cols].astype(float)
     with np.errstate(invalid="ignore"):
         on = np.abs(between[:, 2] - near[:, 2]) < 0.03  # NaN compares False
@@ -1015,7 +1011,7 @@ def _edge_before_jump(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> n
     with np.errstate(invalid="ignore"):
         # A sliver of tread one row deep has no row before it on the same surface.
         ok = (np.abs(before[:, 2] - last[:, 2]) < 0.03) & (advance > 0) & (advance < 0.5)
-    half_step = np.where(ok, 0.5 * np.where(ok, advance, 0.0), 0.0)
+    half_step = np.where(ok, 0.5 * advance, 0.0)
     return last[:, :2] * (1.0 + half_step / np.maximum(radial, 1e-6))[:, None]
 
 

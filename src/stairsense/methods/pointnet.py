@@ -41,7 +41,7 @@ import numpy as np
 from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
-from stairsense.geometry.gravity import grid_up
+from stairsense.geometry.gravity import frame_up
 from stairsense.geometry.organized import frame_depth_image, grid_points, grid_steps
 from stairsense.geometry.pointcloud import voxel_downsample
 from stairsense.methods.base import StageClock, label_report, none_report, shipped_model_path
@@ -168,10 +168,7 @@ def voxel_cloud(frame: Frame, params: CloudParams) -> PreparedCloud:
     points, grid = camera_points(frame, params)
     rotation, gravity = None, None
     if params.level:
-        if frame.gravity is not None:
-            up, gravity = -np.asarray(frame.gravity, dtype=float), "imu"
-        else:
-            up, gravity = (grid_up(grid) if grid is not None else None), "estimated"
+        up, gravity = frame_up(frame.gravity, grid)
         if up is None:
             return PreparedCloud(None, reason="no gravity and no floor to estimate it from: "
                                               "the levelled variant cannot level the cloud")
@@ -243,9 +240,9 @@ class PointNetModel:
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
         options.log_severity_level = 3
-        state = ort.capi.onnxruntime_pybind11_state
-        broken = (state.InvalidProtobuf, state.InvalidGraph, state.InvalidArgument, state.Fail,
-                  state.NotImplemented, state.RuntimeException)
+        errors = ort.capi.onnxruntime_pybind11_state
+        broken = (errors.InvalidProtobuf, errors.InvalidGraph, errors.InvalidArgument,
+                  errors.Fail, errors.NotImplemented, errors.RuntimeException)
         try:
             session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
         except broken as err:

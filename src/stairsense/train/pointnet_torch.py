@@ -234,7 +234,6 @@ def export_onnx(net: PointNet, params: CloudParams, path, temperature: float = 1
     torch.onnx.export(_LogitsOnly(net).eval(), (example,), str(path), input_names=[INPUT_NAME],
                       output_names=[OUTPUT_NAME], dynamo=True, verbose=False,
                       dynamic_shapes={"points": {0: torch.export.Dim("batch")}})
-    net.eval()
     proto = onnx.load(str(path))
     entry = proto.metadata_props.add()
     entry.key = METADATA_KEY
