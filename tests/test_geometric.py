@@ -21,16 +21,18 @@ CAM = generate.CAMERA_PRESETS["d435-848x480"]
 
 def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17, tread_m=0.28,
                   distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3,
-                  closed_risers=True):
-    """One frame of a straight flight with walls, the camera pitched at its first steps."""
+                  closed_risers=True, pitch_deg=None, **params):
+    """One frame of a straight flight (or one of ``params``' kind) with walls, the camera
+    pitched at its first steps unless ``pitch_deg`` says otherwise."""
     rng = np.random.default_rng(seed)
     params = scenes.StairParams(direction=direction, num_steps=num_steps, riser_m=riser_m,
                                 tread_m=tread_m, width_m=1.3, distance_m=distance_m,
                                 heading_deg=heading_deg, nosing_m=0.02,
-                                closed_risers=closed_risers)
+                                closed_risers=closed_risers, **params)
     scene = scenes.build_stairs(rng, params)
     dz = 2 * riser_m * (1 if direction == "up" else -1)
-    pitch = float(np.degrees(np.arctan2(height_m - dz, distance_m + 2 * tread_m)))
+    pitch = pitch_deg if pitch_deg is not None else float(
+        np.degrees(np.arctan2(height_m - dz, distance_m + 2 * tread_m)))
     pose = CameraPose(position_m=np.array([0.0, 0.0, scene.camera_floor_z_m + height_m]),
                       pitch_down_deg=pitch)
     sim = generate._render_frame(scene, Renderer(scene), pose, CAM, sensor, rng,
@@ -82,6 +84,29 @@ def test_open_risers_first_step_is_the_first_nosing():
     assert report.label == "up"
     assert report.stairs.first_step.distance_m == pytest.approx(
         truth.stairs.first_step.distance_m, abs=0.05)
+
+
+@pytest.mark.parametrize("direction,landing_after,height_m,pitch_deg",
+                         [("up", 3, 1.1, 20.0), ("down", 5, 1.5, 30.0)])
+def test_flight_with_a_landing_is_counted_past_it(direction, landing_after, height_m, pitch_deg):
+    """A landing is one long run between regular ones: the edges beyond it count, and the
+    tread depth is the steps' own, not stretched by the landing."""
+    counted = 0
+    for seed in range(3):
+        frame, truth = render_flight(direction, D435Sensor(serial=seed), seed=seed,
+                                     num_steps=7, distance_m=1.2, heading_deg=5.0,
+                                     height_m=height_m, pitch_deg=pitch_deg, kind="landing",
+                                     landing_after=landing_after, landing_depth_m=1.0)
+        report = GeometricDetector().detect(frame)
+        assert report.label == direction
+        s = report.stairs
+        assert s.num_steps <= truth.stairs.num_steps
+        assert s.tread_depth_m == pytest.approx(truth.stairs.tread_depth_m, abs=0.015)
+        counted += s.num_steps == truth.stairs.num_steps
+        if s.num_steps == truth.stairs.num_steps:
+            landing = [st.run_m for st in s.steps if st.run_m and st.run_m > 0.6]
+            assert landing == [pytest.approx(1.0, abs=0.05)]
+    assert counted >= 2
 
 
 @pytest.mark.parametrize("distance_m", [1.5, 3.5])

@@ -31,14 +31,18 @@ floor is found):
    each edge where its surface ends (half a grid row past the last point on it). A lone
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
-   with no riser and ``extra["drop_at_least_m"]``. Descending flights are judged by this
-   hypothesis where it makes a plausible flight.
+   with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
+   nosing as in 5. Descending flights are judged by this hypothesis where it makes a
+   plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
    low camera only the risers show. Cut the non-flat points into height bands [k R,
    (k + 1) R] above the floor; for the right R each band piles up at one distance, one
    run further per band (:meth:`_riser_flight`); at least three risers.
 8. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
+   A landing (one run longer than ``max_run_m``, up to ``max_landing_m``, with regular
+   runs before and after it) is one more unknown offset of the edges after it, not a
+   longer run; the edges past it count.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
    (``step_rule_range_m``: building codes ask 0.55-0.70 m; the range covers every riser
    0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs). A
@@ -52,6 +56,8 @@ floor is found):
    ``max_distance_m``.
    Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
+   Where two hypotheses fit the same flight (first edge, heading and run agree), the
+   chosen one takes the edges the other found beyond its last (``extra["steps_from"]``).
 
 Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
 a virtual pinhole camera fitted to them (:func:`stairsense.geometry.organized.range_image`).
@@ -62,7 +68,7 @@ Frames the method cannot use (too few valid points, no floor, no plausible fligh
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -120,7 +126,8 @@ class GeometricDetector:
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
                  max_heading_deg: float = 60.0,
-                 max_distance_m: float = 6.5, search_run_min_rise_m: float = 0.10,
+                 max_distance_m: float = 6.5, max_landing_m: float = 2.5,
+                 search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
                  camera_height_range_m=(0.15, 2.2)):
         self.grid_rows = grid_rows
@@ -144,6 +151,7 @@ class GeometricDetector:
         self.single_step_min_points = single_step_min_points
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
+        self.max_landing_m = max_landing_m
         self.search_run_min_rise_m = search_run_min_rise_m
         self.step_rule_range_m = tuple(step_rule_range_m)
         self.min_extension_points = min_extension_points
@@ -216,7 +224,7 @@ class GeometricDetector:
                 models.append(self._flight(pts, valid_pts, diff, transitions, vertical,
                                            levels, chain, direction))
         jumps = _occluding_jumps(pts)
-        models.append(self._nosing_flight(raw, raw, jumps, levels, floor, "nosings"))
+        models.append(self._nosing_flight(raw, raw, valid_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
         outcomes = [self._report(m, camera_height, frame) for m in models]
@@ -225,7 +233,8 @@ class GeometricDetector:
         # where the raw ones make no plausible flight.
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
-            averaged = self._nosing_flight(raw, pts, jumps, levels, floor, "nosings-averaged")
+            averaged = self._nosing_flight(raw, pts, valid_pts, jumps, levels, floor,
+                                           "nosings-averaged")
             if averaged is not None:
                 outcomes.append(self._report(averaged, camera_height, frame))
         lap("model")
@@ -247,6 +256,11 @@ class GeometricDetector:
         # otherwise most steps wins.
         report = max(reports, key=lambda r: (r.label == "down" and r.extra["hypothesis"] != "levels",
                                              r.stairs.num_steps, -reports.index(r)))
+        longer = [r for r in reports if _same_flight(r.stairs, report.stairs)
+                  and r.stairs.num_steps > report.stairs.num_steps]
+        if longer:
+            # Another hypothesis followed the same flight farther: its further edges count.
+            report = _lengthened(report, max(longer, key=lambda r: r.stairs.num_steps))
         report.timing_ms = clock.finish()
         report.extra = {"gravity": gravity_source, "tilt_correction_deg": round(tilt, 3),
                         "gravity_camera": _rounded(-up / np.linalg.norm(up)), **report.extra}
@@ -379,15 +393,25 @@ class GeometricDetector:
         for (number, xy, step), keep in zip(groups, inliers):
             if found:
                 # Edges come in order, one run (within building norms) apart: the line of
-                # this group is its densest one in that range, not anywhere.
+                # this group is its densest one in that range, not anywhere; failing that,
+                # one landing farther, once two edges have set the run.
                 last = max(found)
                 s_all = xy @ travel
                 gap = number - last
-                window = ((s_all > found[last].distance_m + 0.5 * self.min_run_m * gap)
-                          & (s_all < found[last].distance_m + self.max_run_m * gap))
-                if window.sum() >= self.min_edge_points:
-                    centre = _densest(s_all[window], 0.04)
-                    keep = np.abs(s_all - centre) <= 0.04
+                base = found[last].distance_m
+                windows = [(base + 0.5 * self.min_run_m * gap, base + self.max_run_m * gap)]
+                landed = any(found[b].distance_m - found[a].distance_m > self.max_run_m * (b - a)
+                             for a, b in itertools.pairwise(sorted(found)))
+                if len(found) >= 2 and not landed:
+                    windows.append((windows[0][1],
+                                    base + self.max_run_m * (gap - 1) + self.max_landing_m))
+                for lo, hi in windows:
+                    window = (s_all > lo) & (s_all < hi)
+                    if window.sum() >= self.min_edge_points:
+                        centre = _densest(s_all[window], 0.04)
+                        keep = np.abs(s_all - centre) <= 0.04
+                        if keep.sum() >= self.min_edge_points:
+                            break
             if keep.sum() < self.min_edge_points:
                 continue  # placed from its neighbours below, if they are found
             s, t, step = xy[keep] @ travel, xy[keep] @ side, step[keep]
@@ -418,8 +442,8 @@ class GeometricDetector:
                  "level_k": [k for _, k in kept]}
         return self._extend(valid_pts, model)
 
-    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, jumps, levels: list[Level],
-                       floor: int, hypothesis: str) -> dict | None:
+    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, valid_pts: np.ndarray, jumps,
+                       levels: list[Level], floor: int, hypothesis: str) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
         occluding edge (``jumps``, from :func:`_occluding_jumps`). Their near sides pile up
@@ -467,9 +491,10 @@ class GeometricDetector:
         if not edges:
             return None
         # Keep the regular part of the flight: plausible runs (flying pixels just behind a
-        # lone drop-off make a false second nosing), each within 35 % of the first.
-        n = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
-                            self.max_run_m, 0.35)
+        # lone drop-off make a false second nosing), each within 35 % of the first, or a
+        # landing.
+        n, _ = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
+                               self.max_run_m, 0.35, self.max_landing_m)
         edges, nosing_levels = edges[:n], nosing_levels[:n]
         if len(edges) == 1:
             # One nosing: its rise is the drop its jumps land on, where they agree on one
@@ -498,8 +523,9 @@ class GeometricDetector:
                 nosing_levels.append(max(below, key=lambda lev: lev.count))
             else:
                 return None
-        return {"hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
-                "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))}
+        return self._extend(valid_pts, {
+            "hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
+            "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))})
 
     def _riser_flight(self, pts: np.ndarray, steep: np.ndarray, floor: Level, fx: float
                       ) -> dict | None:
@@ -577,7 +603,8 @@ class GeometricDetector:
             levels.append(Level(floor.height_m + height,
                                 max(0.005, float(np.std(top)) / np.sqrt(len(top))), len(top)))
         # The risers' own distances must keep the regular run the bands were chained by.
-        n = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m, 0.35)
+        n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
+                               0.35)
         if n < 3:
             return None
         edges, levels = edges[:n], levels[:n]
@@ -676,7 +703,10 @@ class GeometricDetector:
         s, t, z = s[order], t[order], p[order, 2]
         level = heights[0] + (rise if up else -rise) * len(edges)
         if len(edges) >= 2:
-            run = (edges[-1].distance_m - edges[0].distance_m) / (len(edges) - 1)
+            # A landing (a longer run) is not a tread.
+            runs = np.diff([e.distance_m for e in edges])
+            run = float(runs[runs <= self.max_run_m].mean()) if np.any(
+                runs <= self.max_run_m) else float(runs.mean())
         else:
             # One edge: the run whose riser band (one rise up, one run on) holds most
             # points, within building norms; far flights often show a single level.
@@ -693,8 +723,11 @@ class GeometricDetector:
             last = extended[-1].distance_m
             predicted = last + run
             # Points sorted by s: the band of s to look in is one slice.
-            lo = predicted - 0.35 * run if up else last + 0.02
-            i, j = np.searchsorted(s, [lo, predicted + 0.35 * run])
+            # Descending, the strip must end near the prediction: a floor at the foot of
+            # the flight goes on past it.
+            lo, hi = ((predicted - 0.35 * run, predicted + 0.35 * run) if up
+                      else (last + 0.02, predicted + 0.6 * run))
+            i, j = np.searchsorted(s, [lo, hi])
             sb, tb, zb = s[i:j], t[i:j], z[i:j]
             if up:
                 box = (zb > level + 0.2 * rise) & (zb < level + 0.8 * rise)
@@ -718,13 +751,15 @@ class GeometricDetector:
 
     def _regular_part(self, model: dict) -> dict:
         """The flight up to its first implausible run (an edge beyond the flight, such as
-        the far end of the floor at the bottom, is not a step)."""
-        n = _regular_prefix([e.distance_m for e in model["edges"]], 0.5 * self.min_run_m,
-                            self.max_run_m)
+        the far end of the floor at the bottom, is not a step), with ``model["landing"]``
+        the edge index a landing follows (or None)."""
+        n, landing = _regular_prefix([e.distance_m for e in model["edges"]],
+                                     0.5 * self.min_run_m, self.max_run_m,
+                                     max_landing_m=self.max_landing_m)
         if n == len(model["edges"]):
-            return model
+            return {**model, "landing": landing}
         keep = [i for i, k in enumerate(model["level_k"]) if k <= n]
-        return {**model, "edges": model["edges"][:n],
+        return {**model, "edges": model["edges"][:n], "landing": landing,
                 "levels": [model["levels"][i] for i in keep],
                 "level_k": [model["level_k"][i] for i in keep]}
 
@@ -820,8 +855,10 @@ class GeometricDetector:
         k = np.arange(n, dtype=float)
         dist = np.array([e.distance_m for e in edges])
         if n >= 2:
+            # A landing shifts the edges after it: one more unknown, not a longer run.
             run, run_se = _slope(k, dist, np.array([max(e.distance_se_m, 1e-3)
-                                                         for e in edges]))
+                                                    for e in edges]),
+                                 shift_after=model.get("landing"))
             runs = np.diff(dist)
         else:
             run, run_se, runs = None, None, np.zeros(0)
@@ -1114,16 +1151,30 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
 
 
 def _regular_prefix(distances: list[float], min_run_m: float, max_run_m: float,
-                    rel_tolerance: float | None = None) -> int:
+                    rel_tolerance: float | None = None, max_landing_m: float | None = None
+                    ) -> tuple[int, int | None]:
     """How many edges, from the first, are a regular flight: each run (distance to the
     edge before) within [min_run_m, max_run_m] and, with ``rel_tolerance``, within that
-    fraction of the first run."""
+    fraction of the first run. With ``max_landing_m``, one longer run up to that (a
+    landing) may interrupt the flight where a regular run comes before and after it.
+    Returns (edge count, index of the edge the landing follows, or None)."""
     runs = np.diff(distances)
+
+    def regular(run: float) -> bool:
+        return min_run_m <= run <= max_run_m and (
+            rel_tolerance is None or abs(run - runs[0]) <= rel_tolerance * runs[0])
+
+    landing = None
     for i, run in enumerate(runs):
-        if not min_run_m <= run <= max_run_m or (
-                rel_tolerance is not None and abs(run - runs[0]) > rel_tolerance * runs[0]):
-            return i + 1
-    return len(distances)
+        if regular(run):
+            continue
+        if (max_landing_m is not None and landing is None and i >= 1
+                and max_run_m < run <= max_landing_m and i + 1 < len(runs)
+                and regular(runs[i + 1])):
+            landing = i
+            continue
+        return i + 1, landing
+    return len(distances), landing
 
 
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
@@ -1172,6 +1223,31 @@ def _riser_distance(vertical_pts, travel, side, distance, lateral, lo_h, hi_h):
     return _median_se(s[near])
 
 
+def _same_flight(a: StairModel, b: StairModel) -> bool:
+    """Two fitted flights of one direction whose first edge, heading and run agree."""
+    if a.direction != b.direction or not a.steps or not b.steps:
+        return False
+    run_a, run_b = a.tread_depth_m, b.tread_depth_m
+    return (abs(a.first_step.distance_m - b.first_step.distance_m) <= 0.06
+            and abs(a.first_step.heading_deg - b.first_step.heading_deg) <= 5.0
+            and (run_a is None or run_b is None or abs(run_a - run_b) <= 0.04))
+
+
+def _lengthened(report: StairReport, longer: StairReport) -> StairReport:
+    """``report`` with the edges that ``longer`` (the same flight) found beyond its last."""
+    stairs, n = report.stairs, report.stairs.num_steps
+    more = longer.stairs.steps
+    steps = [*stairs.steps[:-1], Step(index=n, rise_m=stairs.steps[-1].rise_m,
+                                      run_m=stairs.steps[-1].run_m or more[n - 1].run_m,
+                                      edge_distance_m=stairs.steps[-1].edge_distance_m)]
+    steps += [Step(index=s.index, rise_m=s.rise_m, run_m=s.run_m,
+                   edge_distance_m=s.edge_distance_m) for s in more[n:]]
+    extra = {**report.extra, "edges_floor_m": report.extra["edges_floor_m"]
+             + longer.extra["edges_floor_m"][n:], "steps_from": longer.extra["hypothesis"]}
+    return replace(report, stairs=replace(stairs, num_steps=len(steps), steps=steps),
+                   extra=extra)
+
+
 def _median_se(x: np.ndarray) -> tuple[float, float]:
     """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
     sensor noise correlated along image rows)."""
@@ -1183,20 +1259,25 @@ def _lateral_range(t: np.ndarray) -> tuple[float, float]:
     return float(np.percentile(t, 2)), float(np.percentile(t, 98))
 
 
-def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray) -> tuple[float, float]:
+def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray, shift_after: int | None = None
+           ) -> tuple[float, float]:
     """Weighted least-squares slope of y on x and its standard error (the larger of the
-    propagated per-point errors and the residual scatter)."""
+    propagated per-point errors and the residual scatter). With ``shift_after``, the
+    points after that index are offset by one more fitted constant (a landing)."""
+    columns = [np.ones_like(x), x]
+    if shift_after is not None:
+        columns.append((np.arange(len(x)) > shift_after).astype(float))
+    a = np.column_stack(columns)
     wts = 1.0 / y_se ** 2
-    xm = np.sum(wts * x) / wts.sum()
-    ym = np.sum(wts * y) / wts.sum()
-    sxx = np.sum(wts * (x - xm) ** 2)
-    slope = np.sum(wts * (x - xm) * (y - ym)) / sxx
-    se = 1.0 / np.sqrt(sxx)
-    if len(x) > 2:
-        resid = y - (ym + slope * (x - xm))
-        scatter = np.sqrt(np.sum(resid ** 2) / (len(x) - 2) / np.sum((x - xm) ** 2))
+    cov = np.linalg.inv(a.T @ (wts[:, None] * a))
+    beta = cov @ (a.T @ (wts * y))
+    se = np.sqrt(cov[1, 1])
+    dof = len(x) - a.shape[1]
+    if dof > 0:
+        resid = y - a @ beta
+        scatter = np.sqrt(np.sum(resid ** 2) / dof * np.linalg.inv(a.T @ a)[1, 1])
         se = max(se, scatter)
-    return float(slope), float(se)
+    return float(beta[1]), float(se)
 
 
 def _confidence(n_edges: int, rise: float | None, run: float | None, edges: list[Edge]
