@@ -86,6 +86,20 @@ def test_open_risers_first_step_is_the_first_nosing():
         truth.stairs.first_step.distance_m, abs=0.05)
 
 
+@pytest.mark.parametrize("closed_risers", [True, False])
+def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
+    """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the
+    floor, and through open risers that tread seems to drop back to the floor (a step
+    down). The flight is up, and the camera height is measured from the real floor."""
+    for seed in range(3):
+        frame, truth = render_flight("up", D435Sensor(serial=seed), seed=seed, distance_m=0.3,
+                                     height_m=1.15, num_steps=8, pitch_deg=45.0,
+                                     closed_risers=closed_risers)
+        report = GeometricDetector().detect(frame)
+        assert report.label == "up"
+        assert report.camera_height_m == pytest.approx(truth.camera_height_m, abs=0.03)
+
+
 @pytest.mark.parametrize("direction,landing_after,height_m,pitch_deg",
                          [("up", 3, 1.1, 20.0), ("down", 5, 1.5, 30.0)])
 def test_flight_with_a_landing_is_counted_past_it(direction, landing_after, height_m, pitch_deg):

@@ -221,13 +221,17 @@ class GeometricDetector:
             start = self._lowest_start(levels, counts, floor) if direction == "up" else floor
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
-                models.append(self._flight(pts, valid_pts, diff, transitions, vertical,
-                                           levels, chain, direction))
+                model = self._flight(pts, valid_pts, diff, transitions, vertical, levels,
+                                     chain, direction)
+                if model is not None and start != floor:
+                    model["camera_height_m"] = -levels[start].height_m
+                models.append(model)
         jumps = _occluding_jumps(pts)
         models.append(self._nosing_flight(raw, raw, valid_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
-        outcomes = [self._report(m, camera_height, frame) for m in models]
+        outcomes = [self._report(m, m.get("camera_height_m", camera_height), frame)
+                    for m in models]
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
         # found more often but pulled down on oblique nosings: the averaged ones only
         # where the raw ones make no plausible flight.
@@ -251,6 +255,15 @@ class GeometricDetector:
         reports = [r for r in outcomes if isinstance(r, StairReport)]
         if not reports:
             return none("no plausible flight: " + "; ".join(outcomes), camera_height)
+        # An ascending flight starts below the floor, its first tread filling the bottom of
+        # the view: a descent from that tread onto the flight's own start, no nearer than
+        # its first edge, is the tread dropping back to the floor.
+        below = [(r.camera_height_m, r.stairs.first_step.distance_m) for r in reports
+                 if r.camera_height_m > camera_height]
+        reports = [r for r in reports if not (
+            r.label == "down" and r.stairs.riser_height_m is not None
+            and any(abs(camera_height + r.stairs.riser_height_m - h) < 0.03
+                    and r.stairs.first_step.distance_m > d - 0.1 for h, d in below))]
         # Descending flights are judged by their nosings where those work (levels of
         # descending treads are slivers, easily doubled by a false level between them);
         # otherwise most steps wins.
