@@ -144,6 +144,23 @@ def test_truth_matches_construction(direction):
     assert set(np.unique(labels)) >= {LABEL_TREAD_BASE + 1}
 
 
+@pytest.mark.parametrize("num_steps,label", [(1, "none"), (5, "down")])
+def test_one_visible_low_edge_is_a_hazard_only_where_the_flight_goes_on(num_steps, label):
+    """From a low camera 3 m away only the first nosing of a descending flight with 11 cm
+    risers shows. Alone (a kerb-height step) it is no hazard; as the top of five steps,
+    the floor ends in a flight down."""
+    scene = _stairs("down", riser_m=0.11, tread_m=0.40, num_steps=num_steps, distance_m=3.0,
+                    heading_deg=0.0, lateral_m=0.0)
+    pose = CameraPose(np.array([0.0, 0.0, scene.camera_floor_z_m + 0.4]), 0.0, 8.0, 0.0)
+    result, _ = _render(scene, pose)
+    _, report, extra = frame_truth(scene, Renderer(scene), pose, CAM, result)
+    assert extra["steps_visible"] == 1 and extra["steps_ahead"] == num_steps
+    assert report.label == label
+    if label == "down":
+        assert report.stairs.num_steps == 1
+        assert report.stairs.riser_height_m == pytest.approx(0.11, abs=1e-6)
+
+
 def test_label_image_edges_lie_on_truth_nosing_lines():
     """Projected nosing lines separate tread k (above, farther) from riser k (below)."""
     scene = _stairs("up", heading_deg=0.0, lateral_m=0.0)

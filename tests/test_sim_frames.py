@@ -78,6 +78,14 @@ def test_negative_families_are_none(family, schemas):
     assert np.isfinite(sim.frame.depth_m).mean() > 0.2
 
 
+@pytest.mark.parametrize("seed,index,preset", [(0, 73, "obstacles"), (2026, 403, "mixed")])
+def test_camera_stands_on_its_floor(seed, index, preset):
+    """Draws that once put a person where the camera stands, or swept a spiral flight over
+    it: the camera is over its own floor, at a rig height (0.3-1.6 m)."""
+    truth = render_frame(seed, index, preset, camera=CAMERA).truth
+    assert 0.3 <= truth.camera_height_m <= 1.6
+
+
 def test_walk_up_sequence_approaches_and_climbs():
     fps = 10.0  # a sparser clock than the 30 fps default keeps the test short
     frames = list(render_sequence(seed=2, n=60, preset="walk-up", camera=CAMERA, fps=fps))

@@ -149,13 +149,16 @@ def _tread_spots(scene: Scene) -> list[tuple[np.ndarray, float, np.ndarray]]:
 
 
 def _add_obstacles(rng: np.random.Generator, scene: Scene) -> None:
-    """A person or a pot plant (sometimes both) on the flight, off-centre."""
+    """A person or a pot plant (sometimes both) on the flight, off-centre, none within
+    0.6 m of the camera."""
     spots = _tread_spots(scene)
     near = spots[: min(len(spots), 6)]
     for cls in rng.choice(["person", "pot"], size=int(rng.integers(1, 3))):
         centre, z, along = near[int(rng.integers(len(near)))]
         offset = rng.uniform(-0.35, 0.35) * scene.flight.width_m
         xy = centre + along * offset
+        if np.hypot(*xy) < 0.6:
+            continue  # not where the camera (at the world origin) stands
         if cls == "person":
             inst = scenes.add_person(scene.mesh, scene.materials, rng, xy, z,
                                      rng.uniform(0, 2 * np.pi))
@@ -229,12 +232,20 @@ def render_frame(seed: int, index: int, preset: str = "mixed", camera: str | Non
     p = PRESETS[preset]
     rng = np.random.default_rng([seed, index])
     fam = family or _choice(rng, p.families)
-    scene = sample_scene(rng, fam, p)
-    pose = sample_pose(rng, scene)
+    for _ in range(100):
+        scene = sample_scene(rng, fam, p)
+        pose = sample_pose(rng, scene)
+        renderer = Renderer(scene)
+        # A curved flight can sweep over the spot the camera stands on: draw again.
+        below = renderer.cast_down(pose.position_m[:2], float(pose.position_m[2]))
+        if not below > scene.camera_floor_z_m + 0.01:
+            break
+    else:
+        raise RuntimeError(f"family {fam!r}: every scene drawn covers the camera's spot")
     intrinsics = unit_intrinsics(rng, camera or _choice(rng, p.cameras))
     gravity_sigma = IMU_TILT_SIGMA_DEG if rng.random() < p.gravity_prob else None
     sensor_model = make_sensor(sensor, serial=int(rng.integers(1 << 30)))
-    return _render_frame(scene, Renderer(scene), pose, intrinsics, sensor_model, rng,
+    return _render_frame(scene, renderer, pose, intrinsics, sensor_model, rng,
                          gravity_sigma, f"{preset}_{index:05d}", index, 0.0)
 
 

@@ -17,7 +17,9 @@ Truth report (SPEC fields, in the camera's floor frame), with these definitions:
 - edge distances: up, to the foot line of the riser; down, to the nosing line where the
   floor drops away; both the perpendicular distance in the floor plane;
 - the label is the flight's direction when at least two edges are visible, or one edge
-  that rises or drops at least ``SINGLE_STEP_HAZARD_M`` (higher than any kerb); else none.
+  that rises or drops at least ``SINGLE_STEP_HAZARD_M`` (higher than any kerb), or one
+  edge of a flight that goes on beyond it (two or more edges ahead: a floor ending in a
+  flight down is no kerb, whatever its riser); else none.
 """
 
 from __future__ import annotations
@@ -180,7 +182,8 @@ def frame_truth(scene: Scene, renderer: Renderer, pose: CameraPose, intrinsics: 
 
     stairs, label = None, "none"
     n_visible = len(visible_steps)
-    if n_visible >= 2 or (n_visible == 1 and abs(visible_steps[0]["rise_m"]) >= SINGLE_STEP_HAZARD_M):
+    if n_visible >= 2 or (n_visible == 1 and (abs(visible_steps[0]["rise_m"]) >= SINGLE_STEP_HAZARD_M
+                                              or len(ahead) >= 2)):
         label = scene.direction
         basis = visible_steps
         runs = [e["run_m"] for e in basis if e["run_m"] is not None]
