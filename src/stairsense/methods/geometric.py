@@ -779,8 +779,9 @@ class GeometricDetector:
     def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | str:
         """The SPEC report of a flight hypothesis, or why it is not a plausible flight."""
         dist = [e.distance_m for e in model["edges"]]
-        if model["hypothesis"] == "levels" and len(dist) == 2 and dist[1] - dist[0] < 0.05:
-            # Two levels stacked at one distance: a shelf, or the bands of a striped wall.
+        if model["hypothesis"] == "levels" and len(dist) >= 2 and np.mean(
+                np.abs(np.diff(dist)) < 0.05) >= 0.5:
+            # Levels stacked at one distance: a shelf, or the bands of a striped wall.
             return "levels stacked at one distance"
         model = self._regular_part(model)
         edges: list[Edge] = model["edges"]
