@@ -831,7 +831,9 @@ class GeometricDetector:
                 riser_height_std_m=float(rise_se),
                 tread_depth_m=None if run is None else float(run),
                 tread_depth_std_m=None if run_se is None else float(run_se),
-                width_m=float(max(widths)),
+                # The floor's drop-off can run on past a descending flight (a gallery's
+                # edge): the edges below it give the flight's width.
+                width_m=float(max(widths[1:] if direction == "down" and n >= 2 else widths)),
                 first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
                                      rise_m=steps[0].rise_m),
                 steps=steps)
