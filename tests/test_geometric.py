@@ -86,6 +86,18 @@ def test_open_risers_first_step_is_the_first_nosing():
         truth.stairs.first_step.distance_m, abs=0.05)
 
 
+@pytest.mark.parametrize("index", [202, 578])
+def test_first_drop_is_the_stairwell_not_the_gallery_edge_beyond(index):
+    """Frames of the benchmark set (seed 2026) where the floor around a stairwell ends again
+    farther on and the stairwell's own edge is partly hidden (a person on the flight) or
+    short: the first step is the nearer drop, where the user would step off."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.1)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

@@ -56,8 +56,10 @@ floor is found):
    ``max_distance_m``.
    Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
-   Where two hypotheses fit the same flight (first edge, heading and run agree), the
-   chosen one takes the edges the other found beyond its last (``extra["steps_from"]``).
+   A descending hypothesis whose first edge lies more than 0.3 m nearer than the chosen
+   one's wins (the floor around a stairwell can end again farther on). Where two
+   hypotheses fit the same flight (first edge, heading and run agree), the chosen one
+   takes the edges the other found beyond its last (``extra["steps_from"]``).
 
 Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
 a virtual pinhole camera fitted to them (:func:`stairsense.geometry.organized.range_image`).
@@ -269,6 +271,12 @@ class GeometricDetector:
         # otherwise most steps wins.
         report = max(reports, key=lambda r: (r.label == "down" and r.extra["hypothesis"] != "levels",
                                              r.stairs.num_steps, -reports.index(r)))
+        nearer = [r for r in reports if r.label == report.label == "down"
+                  and r.stairs.first_step.distance_m < report.stairs.first_step.distance_m - 0.3]
+        if nearer:
+            # The floor ends first where the user would step off: a far drop-off line
+            # (a gallery's edge beyond the stairwell) is not the first step.
+            report = min(nearer, key=lambda r: r.stairs.first_step.distance_m)
         longer = [r for r in reports if _same_flight(r.stairs, report.stairs)
                   and r.stairs.num_steps > report.stairs.num_steps]
         if longer:
