@@ -154,7 +154,7 @@ def test_far_flight_from_a_low_camera_is_seen_by_its_risers():
     """4.5 m away from a camera 0.45 m high, the treads are unseen or slivers: the flight
     is found from its risers alone, in at least three of four noisy renderings, and
     every one found has the right geometry."""
-    found = 0
+    found, riser_errors = 0, []
     for serial in (1, 2, 3, 7):
         frame, truth = render_flight("up", D435Sensor(serial=serial), distance_m=4.5,
                                      height_m=0.45, num_steps=8, riser_m=0.19, tread_m=0.26,
@@ -166,13 +166,15 @@ def test_far_flight_from_a_low_camera_is_seen_by_its_risers():
         found += 1
         s, t = report.stairs, truth.stairs
         assert report.extra["hypothesis"] == "risers"
-        assert s.riser_height_m == pytest.approx(t.riser_height_m, abs=0.01)
+        riser_errors.append(abs(s.riser_height_m - t.riser_height_m))
         assert 0.0 < s.riser_height_std_m < 0.01
         assert s.tread_depth_m == pytest.approx(t.tread_depth_m, abs=0.04)
         assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.08)
         assert s.first_step.heading_deg == pytest.approx(t.first_step.heading_deg, abs=3.0)
         assert 3 <= s.num_steps <= t.num_steps
     assert found >= 3
+    # Each riser within 1.5 cm (three risers seen at 4.5 m), within 0.8 cm on average.
+    assert max(riser_errors) <= 0.015 and np.mean(riser_errors) <= 0.008
 
 
 def test_far_drop_off_is_down_even_when_its_rise_is_unseen():

@@ -10,8 +10,10 @@ floor is found):
    (:func:`stairsense.geometry.gravity.estimate_up`). Either is refined below.
 3. **Surfaces.** Points go to the floor frame and are averaged along image rows (never across
    them, so treads and risers do not mix). A point is *flat* where its surface, followed down
-   the image column, rises less than ``flat_slope_deg`` (plus the D435 height noise there),
-   *vertical* where it advances less than ``vertical_slope_deg`` from the vertical.
+   the image column, rises less than ``flat_slope_deg`` (plus the D435 height noise there)
+   and advances more than ``flat_min_advance_sigmas`` times the range noise (far off, noise
+   alone makes a wall advance like a floor), *vertical* where it advances less than
+   ``vertical_slope_deg`` from the vertical.
 4. **Levels.** The heights of flat points (unaveraged) form peaks: treads, landings,
    floors. A pooled tilt fit (one slope for all levels, a height per level) removes the
    IMU's tilt error. The floor is the level met first, lowest in the image, in most image
@@ -120,6 +122,7 @@ class GeometricDetector:
 
     def __init__(self, grid_rows: int = 240, grid_cols: int = 212, smooth_px: int = 5,
                  flat_slope_deg: float = 14.0, flat_noise_sigmas: float = 1.5,
+                 flat_min_advance_sigmas: float = 0.7,
                  vertical_slope_deg: float = 30.0,
                  level_tolerance_m: float = 0.035, min_level_points: int = 25,
                  min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.24,
@@ -137,6 +140,7 @@ class GeometricDetector:
         self.smooth_px = smooth_px
         self.flat_slope_deg = flat_slope_deg
         self.flat_noise_sigmas = flat_noise_sigmas
+        self.flat_min_advance_sigmas = flat_min_advance_sigmas
         self.vertical_slope_deg = vertical_slope_deg
         self.level_tolerance_m = level_tolerance_m
         self.min_level_points = min_level_points
@@ -197,10 +201,15 @@ class GeometricDetector:
         # Height noise of a row difference: the sensor's z-depth noise (D435 model),
         # scaled by the ray's vertical share.
         with np.errstate(invalid="ignore", divide="ignore"):
-            sigma_h = (stereo_depth_sigma_m(cam[..., 2], intrinsics.fx)
-                       * np.abs(pts[..., 2]) / np.sqrt(np.einsum("...i,...i", pts, pts)))
-            flat = valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
+            sigma_z = stereo_depth_sigma_m(cam[..., 2], intrinsics.fx)
+            inv_range = 1.0 / np.sqrt(np.einsum("...i,...i", pts, pts))
+            sigma_h = sigma_z * np.abs(pts[..., 2]) * inv_range
+            # A row's advance must stand out of the range noise: far off, the noise alone
+            # makes a wall advance as much as a floor does.
+            sigma_xy = sigma_z * np.hypot(pts[..., 0], pts[..., 1]) * inv_range
+            flat = (valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
                              + self.flat_noise_sigmas * sigma_h)
+                    & (d_xy > self.flat_min_advance_sigmas * sigma_xy))
             vertical = valid & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
         lap("surfaces")
 
