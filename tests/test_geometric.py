@@ -230,6 +230,21 @@ def test_hard_negatives_are_none(family):
         assert report.label == "none", (family, index, report.stairs)
 
 
+@pytest.mark.parametrize("index,family", [(21, "bookshelf"), (38, "bench"), (57, "bookshelf")])
+def test_seats_and_shelves_in_doubled_noise_are_none(index, family):
+    """A bench seat or a shelf two riser heights up, with one more level above, passes for
+    a flight whose first tread is unseen; with twice the D435 noise (0.16 px) these did."""
+    rng = np.random.default_rng([11, index])
+    scene = generate.sample_scene(rng, family, generate.PRESETS["mixed"])
+    pose = generate.sample_pose(rng, scene)
+    sensor = D435Sensor(serial=index, subpixel_rms_px=0.16, warp_rms_px=0.08)
+    sim = generate._render_frame(scene, Renderer(scene), pose, CAM, sensor, rng, 0.3, "t",
+                                 index, 0.0)
+    assert sim.truth.label == "none"
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "none", report.stairs
+
+
 def _plane_depth(normal_cam, offset_m, intrinsics=CAM) -> np.ndarray:
     """z-depth of the plane n . p = offset seen by the camera (NaN where not in front)."""
     u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx

@@ -26,7 +26,7 @@ floor is found):
    edge (through open risers, the nearer start of the upper level does). The edge lines
    share one direction (Hough search and pooled principal axis), which gives the heading;
    riser points, where seen, fix each foot line; an edge too thin to see is placed from the
-   others; the flight is followed past its last level one run at a time (:meth:`_extend`).
+   others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one run at a time (:meth:`_extend`).
 6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
    jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
    found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line,
@@ -125,7 +125,8 @@ class GeometricDetector:
                  flat_min_advance_sigmas: float = 0.7,
                  vertical_slope_deg: float = 30.0,
                  level_tolerance_m: float = 0.035, min_level_points: int = 25,
-                 min_edge_points: int = 4, min_rise_m: float = 0.07, max_rise_m: float = 0.24,
+                 min_edge_points: int = 4, min_seen_edges_to_fill: int = 3,
+                 min_rise_m: float = 0.07, max_rise_m: float = 0.24,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
@@ -145,6 +146,7 @@ class GeometricDetector:
         self.level_tolerance_m = level_tolerance_m
         self.min_level_points = min_level_points
         self.min_edge_points = min_edge_points
+        self.min_seen_edges_to_fill = min_seen_edges_to_fill
         self.min_rise_m = min_rise_m
         self.max_rise_m = max_rise_m
         self.min_run_m = min_run_m
@@ -802,6 +804,11 @@ class GeometricDetector:
             return "levels stacked at one distance"
         model = self._regular_part(model)
         edges: list[Edge] = model["edges"]
+        seen = sum(e.points > 0 for e in edges)
+        if seen < len(edges) and seen < self.min_seen_edges_to_fill:
+            # A seat or a shelf two "rises" up with one more above passes for a flight
+            # whose first tread is unseen.
+            return f"{len(edges) - seen} of {len(edges)} edges unseen"
         direction = model["direction"]
         n = len(edges)
         drop = model.get("drop_at_least_m")
