@@ -798,9 +798,11 @@ class GeometricDetector:
     def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | str:
         """The SPEC report of a flight hypothesis, or why it is not a plausible flight."""
         dist = [e.distance_m for e in model["edges"]]
-        if model["hypothesis"] == "levels" and len(dist) >= 2 and np.mean(
-                np.abs(np.diff(dist)) < 0.05) >= 0.5:
-            # Levels stacked at one distance: a shelf, or the bands of a striped wall.
+        if model["hypothesis"] == "levels" and len(dist) >= 2 and (
+                np.mean(np.abs(np.diff(dist)) < 0.05) >= 0.5
+                or np.ptp(dist) < 0.5 * self.min_run_m * (len(dist) - 1)):
+            # Levels stacked at one distance: a shelf, or the bands of a striped wall (far
+            # off, noise scatters the bands' distances but not as far as a flight's run).
             return "levels stacked at one distance"
         model = self._regular_part(model)
         edges: list[Edge] = model["edges"]
