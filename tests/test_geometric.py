@@ -245,6 +245,16 @@ def test_seats_and_shelves_in_doubled_noise_are_none(index, family):
     assert report.label == "none", report.stairs
 
 
+@pytest.mark.parametrize("seed,index", [(2026, 367), (4, 552), (4, 622)])
+def test_ramp_up_to_a_platform_is_no_step(seed, index):
+    """Ramps of the benchmark and training sets that passed for a step: the floor and the
+    platform above are levels a step apart, but a slope, not a riser, joins them."""
+    sim = generate.render_frame(seed, index, "mixed")
+    assert sim.truth.extra["truth"]["family"] == "ramp" and sim.truth.label == "none"
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "none", report.stairs
+
+
 def _plane_depth(normal_cam, offset_m, intrinsics=CAM) -> np.ndarray:
     """z-depth of the plane n . p = offset seen by the camera (NaN where not in front)."""
     u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx

@@ -26,7 +26,11 @@ floor is found):
    edge (through open risers, the nearer start of the upper level does). The edge lines
    share one direction (Hough search and pooled principal axis), which gives the heading;
    riser points, where seen, fix each foot line; an edge too thin to see is placed from the
-   others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one run at a time (:meth:`_extend`).
+   others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is
+   followed past its last level one run at a time (:meth:`_extend`). Ascending, a level
+   must run straight into the next one up (a riser between): where the next level begins
+   more than ``max_riser_advance_m`` farther on, a slope joins them (a ramp) and the
+   flight ends there.
 6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
    jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
    found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line,
@@ -128,6 +132,7 @@ class GeometricDetector:
                  min_edge_points: int = 4, min_seen_edges_to_fill: int = 3,
                  min_rise_m: float = 0.07, max_rise_m: float = 0.24,
                  min_run_m: float = 0.15, max_run_m: float = 0.55,
+                 max_riser_advance_m: float = 0.3,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
@@ -151,6 +156,7 @@ class GeometricDetector:
         self.max_rise_m = max_rise_m
         self.min_run_m = min_run_m
         self.max_run_m = max_run_m
+        self.max_riser_advance_m = max_riser_advance_m
         self.single_step_min_rise_m = single_step_min_rise_m
         self.single_step_min_width_m = single_step_min_width_m
         self.single_step_max_rise_m = single_step_max_rise_m
@@ -391,7 +397,7 @@ class GeometricDetector:
         groups = []
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
-        for a, ka in chain[:-1]:
+        for (a, ka), (b, kb) in itertools.pairwise(chain):
             # The end of level a, whichever level beyond it comes next in the column (thin
             # treads may be skipped, riser points averaged with a tread make false levels
             # between), marks edge ka + 1.
@@ -406,7 +412,14 @@ class GeometricDetector:
                 # Through open risers the lower level shows beyond the edge; then the
                 # nearer start of the upper level (its nosing) marks the edge instead.
                 start = pts[pairs[sel, 4], cols, :2].astype(float)
-                nearer = np.hypot(*start.T) < np.hypot(*xy.T) - 0.05
+                gap = np.hypot(*start.T) - np.hypot(*xy.T)
+                # Where this level runs into the next one up, a riser joins them (no
+                # advance in between); a ramp rises over a long run.
+                direct = gap[pairs[sel, 3] == b] if kb == ka + 1 else gap[:0]
+                if (len(direct) >= self.min_edge_points
+                        and np.median(direct) > self.max_riser_advance_m):
+                    break
+                nearer = gap < -0.05
                 xy[nearer] = start[nearer]
                 step[nearer] = -np.abs(diff[pairs[sel, 4], cols, :2][nearer])
             groups.append((ka + 1, xy, step))
