@@ -76,6 +76,17 @@ def test_d435_flight_geometry(direction, gravity):
     assert 0.0 < report.confidence <= 1.0
 
 
+def test_confidence_calibration_changes_confidence_not_the_report():
+    """Platt scaling of the evidence: a larger offset raises the confidence, nothing else."""
+    frame, _ = render_flight("up", D435Sensor(serial=5))
+    plain = GeometricDetector(confidence_scale=1.0, confidence_offset=0.0).detect(frame)
+    raised = GeometricDetector(confidence_scale=1.0, confidence_offset=2.0).detect(frame)
+    assert raised.confidence > plain.confidence
+    evidence = np.log(plain.confidence / (1.0 - plain.confidence))
+    assert raised.confidence == pytest.approx(1.0 / (1.0 + np.exp(-(evidence + 2.0))))
+    assert raised.stairs == plain.stairs
+
+
 def test_open_risers_first_step_is_the_first_nosing():
     """Through open risers the camera sees the floor under the first treads; the first
     edge is still where the flight begins, not where the floor disappears."""

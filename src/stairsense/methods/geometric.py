@@ -140,7 +140,8 @@ class GeometricDetector:
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 camera_height_range_m=(0.15, 2.2)):
+                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.433,
+                 confidence_offset: float = 0.729):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
         self.smooth_px = smooth_px
@@ -170,6 +171,8 @@ class GeometricDetector:
         self.step_rule_range_m = tuple(step_rule_range_m)
         self.min_extension_points = min_extension_points
         self.camera_height_range_m = tuple(camera_height_range_m)
+        self.confidence_scale = confidence_scale
+        self.confidence_offset = confidence_offset
 
     # ------------------------------------------------------------------ the pipeline
     def detect(self, frame: Frame) -> StairReport:
@@ -857,7 +860,7 @@ class GeometricDetector:
             stairs = StairModel(direction=direction, num_steps=1, width_m=float(widths[0]),
                                 first_step=FirstStep(distance_m=float(edges[0].distance_m),
                                                      heading_deg=heading))
-            confidence = _confidence(1, None, None, edges)
+            confidence = self._calibrated(_evidence(1, None, None, edges))
             edge_z = [0.0]
             extra["drop_at_least_m"] = round(drop, 3)
         else:
@@ -876,7 +879,7 @@ class GeometricDetector:
                 first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
                                      rise_m=steps[0].rise_m),
                 steps=steps)
-            confidence = _confidence(n, rise, run, edges)
+            confidence = self._calibrated(_evidence(n, rise, run, edges))
             edge_z = [sign * i * rise for i in range(n)]
         side = np.array([-travel[1], travel[0]])
         edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)] + [z]
@@ -885,6 +888,12 @@ class GeometricDetector:
         return StairReport(label=direction, method=self.name, stairs=stairs,
                            confidence=confidence, source=frame.source or None,
                            frame=frame.index, camera_height_m=float(camera_height), extra=extra)
+
+    def _calibrated(self, evidence: float) -> float:
+        """Confidence from the evidence score: Platt scaling, ``sigmoid(scale * evidence +
+        offset)``, fitted by ``benchmarks/geometric_calibration.py``."""
+        return float(1.0 / (1.0 + np.exp(-(self.confidence_scale * evidence
+                                           + self.confidence_offset))))
 
     def _rise_and_run(self, model: dict):
         """Rise and run of a flight hypothesis fitted over its levels and edges: (rise, its
@@ -1335,14 +1344,14 @@ def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray, shift_after: int | No
     return float(beta[1]), float(se)
 
 
-def _confidence(n_edges: int, rise: float | None, run: float | None, edges: list[Edge]
-                ) -> float:
-    """How sure the detection is, from the evidence: edges seen, points on them and how
-    well rise and run fit building norms (2R + T near 0.63 m); a drop-off deeper than a
-    step (``rise`` None) counts as one edge."""
+def _evidence(n_edges: int, rise: float | None, run: float | None, edges: list[Edge]
+              ) -> float:
+    """A score (log-odds scale) of the evidence for a flight: edges seen, points on them
+    and how well rise and run fit building norms (2R + T near 0.63 m); a drop-off deeper
+    than a step (``rise`` None) counts as one edge."""
     score = -1.0 + 1.2 * min(n_edges, 4) + 0.4 * np.log1p(min(e.points for e in edges))
     if run is not None:
         score -= 8.0 * max(0.0, abs(2 * rise + run - 0.63) - 0.07)
     elif rise is not None and rise < 0.14:
         score -= 1.0
-    return float(1.0 / (1.0 + np.exp(-score)))
+    return float(score)

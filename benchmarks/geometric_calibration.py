@@ -1,0 +1,66 @@
+"""Fit the geometric detector's confidence calibration (Platt scaling) on a dataset.
+
+    python benchmarks/geometric_calibration.py --data train6 [train6_noisy ...] [--limit 2000]
+
+Runs the detector with the identity calibration, takes the evidence score (log-odds) of
+every frame it reports stairs on and whether the label is right, and fits
+``confidence = sigmoid(scale * evidence + offset)`` by maximum likelihood. Prints the two
+constants (``GeometricDetector(confidence_scale=..., confidence_offset=...)``) and the
+expected calibration error before and after. Fit on training data, never on the
+benchmark set. Several folders (say, one rendered with a noisier sensor) pool their frames,
+``--limit`` frames from each, so that the confidence holds over the conditions met.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import expit, logit
+
+from stairsense.eval.dataset import find_samples, load_sample
+from stairsense.eval.metrics import CALIBRATION_BINS
+from stairsense.methods.geometric import GeometricDetector
+
+
+def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
+                               n_bins: int = CALIBRATION_BINS) -> float:
+    """Frame-weighted mean over equal-width bins of |fraction correct - mean confidence|."""
+    bins = np.minimum((confidence * n_bins).astype(int), n_bins - 1)
+    total = 0.0
+    for b in np.unique(bins):
+        sel = bins == b
+        total += sel.sum() * abs(correct[sel].mean() - confidence[sel].mean())
+    return total / len(confidence)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", required=True, nargs="+")
+    parser.add_argument("--limit", type=int, default=None)
+    args = parser.parse_args()
+    detector = GeometricDetector(confidence_scale=1.0, confidence_offset=0.0)
+    evidence, correct = [], []
+    samples = [s for folder in args.data for s in find_samples(folder)[: args.limit]]
+    for i, sample in enumerate(samples):
+        frame, truth = load_sample(sample, i)
+        report = detector.detect(frame)
+        if report.label != "none":
+            evidence.append(float(logit(np.clip(report.confidence, 1e-9, 1 - 1e-9))))
+            correct.append(report.label == truth.label)
+    x, y = np.array(evidence), np.array(correct, dtype=float)
+
+    def nll(params: np.ndarray) -> float:
+        p = np.clip(expit(params[0] * x + params[1]), 1e-9, 1 - 1e-9)
+        return float(-np.sum(y * np.log(p) + (1 - y) * np.log(1 - p)))
+
+    scale, offset = minimize(nll, np.array([1.0, 0.0]), method="Nelder-Mead").x
+    print(f"{len(x)} stair reports, {int(y.sum())} right")
+    print(f"confidence_scale={scale:.3f}, confidence_offset={offset:.3f}")
+    print(f"expected calibration error: identity {expected_calibration_error(expit(x), y):.3f}"
+          f", fitted {expected_calibration_error(expit(scale * x + offset), y):.3f}")
+
+
+if __name__ == "__main__":
+    main()
