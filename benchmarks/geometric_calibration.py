@@ -1,6 +1,6 @@
 """Fit the geometric detector's confidence calibration (Platt scaling) on a dataset.
 
-    python benchmarks/geometric_calibration.py --data train6 [train6_noisy ...] [--limit 2000]
+    python benchmarks/geometric_calibration.py --data train6 train_noisy --limit 800
 
 Runs the detector with the identity calibration, takes the evidence score (log-odds) of
 every frame it reports stairs on and whether the label is right, and fits

@@ -51,7 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--camera", choices=list(CAMERA_PRESETS), default=None,
                         help="depth stream mode for every frame (default: the preset's mix)")
     parser.add_argument("--sensor", choices=list(SENSORS), default=DEFAULT_SENSOR,
-                        help="depth sensor model: d435 (noise, holes, edge artefacts) or "
+                        help="depth sensor model: d435 (noise, holes, edge artefacts), "
+                             "d435-noisy (the same in poor conditions: twice the noise) or "
                              f"ideal (exact depth) (default {DEFAULT_SENSOR})")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: shown when stderr is a terminal)")

@@ -8,6 +8,7 @@ and ``[seed, index]`` for per-frame noise).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 
@@ -30,7 +31,11 @@ CAMERA_PRESETS = {
 STAIR_KINDS = ("straight", "landing", "l_shaped", "spiral", "flared")
 NEGATIVE_FAMILIES = ("floor", "corridor", "ramp", "kerb", "furniture", "table", "bench",
                      "bookshelf", "striped_wall")
-SENSORS = {"d435": D435Sensor, "ideal": IdealSensor}
+# d435-noisy: a D435 in poor conditions (dim light, little texture), twice the subpixel
+# noise and the calibration warp; for testing and calibrating robustness.
+SENSORS = {"d435": D435Sensor, "ideal": IdealSensor,
+           "d435-noisy": partial(D435Sensor, subpixel_rms_px=0.16, warp_rms_px=0.08,
+                                 name="d435-noisy")}
 IMU_TILT_SIGMA_DEG = 0.6     # D435i accelerometer at rest after factory calibration
 WALK_IMU_TILT_SIGMA_DEG = 1.5  # gravity estimate while walking (body acceleration)
 
@@ -223,7 +228,7 @@ def _render_frame(scene: Scene, renderer: Renderer, pose: CameraPose,
 def make_sensor(name: str, serial: int):
     if name not in SENSORS:
         raise ValueError(f"unknown sensor {name!r}; choose from {', '.join(SENSORS)}")
-    return SENSORS[name](serial=serial) if name == "d435" else SENSORS[name]()
+    return SENSORS[name]() if name == "ideal" else SENSORS[name](serial=serial)
 
 
 def render_frame(seed: int, index: int, preset: str = "mixed", camera: str | None = None,
