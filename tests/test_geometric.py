@@ -256,10 +256,11 @@ def test_seats_and_shelves_in_doubled_noise_are_none(index, family):
     assert report.label == "none", report.stairs
 
 
-@pytest.mark.parametrize("seed,index", [(2026, 367), (4, 552), (4, 622)])
-def test_ramp_up_to_a_platform_is_no_step(seed, index):
-    """Ramps of the benchmark and training sets that passed for a step: the floor and the
-    platform above are levels a step apart, but a slope, not a riser, joins them."""
+@pytest.mark.parametrize("seed,index", [(2026, 367), (4, 552), (4, 622), (2026, 247)])
+def test_ramps_are_no_steps(seed, index):
+    """Ramps of the benchmark and training sets that passed for steps. Up: the floor and
+    the platform above are levels a step apart, but a slope, not a riser, joins them.
+    Down (247), seen obliquely: row-averaged points smeared a second nosing."""
     sim = generate.render_frame(seed, index, "mixed")
     assert sim.truth.extra["truth"]["family"] == "ramp" and sim.truth.label == "none"
     report = GeometricDetector().detect(sim.frame)

@@ -261,7 +261,9 @@ class GeometricDetector:
                    for r in outcomes):
             averaged = self._nosing_flight(raw, pts, valid_pts, jumps, levels, floor,
                                            "nosings-averaged")
-            if averaged is not None:
+            # Averaging along rows smears nosings that cross the view obliquely: averaged
+            # points are trusted for flights within 45 deg of facing the camera.
+            if averaged is not None and abs(_heading_deg(averaged["travel"])) <= 45.0:
                 outcomes.append(self._report(averaged, camera_height, frame))
         lap("model")
         # Risers only where nothing else is plausible that they could beat (descending
@@ -837,9 +839,7 @@ class GeometricDetector:
             rise, rise_se, rises, run, run_se, runs = fit
         widths = [e.lateral_m[1] - e.lateral_m[0] for e in edges]
         travel = model["travel"]
-        heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
-        heading = heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
-            else heading  # SPEC range (-90, 90]
+        heading = _heading_deg(travel)
         if edges[0].distance_m > self.max_distance_m:
             return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
         if abs(heading) > self.max_heading_deg:
@@ -1310,6 +1310,13 @@ def _lengthened(report: StairReport, longer: StairReport) -> StairReport:
              + longer.extra["edges_floor_m"][n:], "steps_from": longer.extra["hypothesis"]}
     return replace(report, stairs=replace(stairs, num_steps=len(steps), steps=steps),
                    extra=extra)
+
+
+def _heading_deg(travel: np.ndarray) -> float:
+    """SPEC heading (deg, in (-90, 90]) of a floor-frame travel direction (2,)."""
+    heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
+    return heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
+        else heading
 
 
 def _median_se(x: np.ndarray) -> tuple[float, float]:
