@@ -417,14 +417,14 @@ class GeometricDetector:
                 # Through open risers the lower level shows beyond the edge; then the
                 # nearer start of the upper level (its nosing) marks the edge instead.
                 start = pts[pairs[sel, 4], cols, :2].astype(float)
-                gap = np.hypot(*start.T) - np.hypot(*xy.T)
+                advance = np.hypot(*start.T) - np.hypot(*xy.T)
                 # Where this level runs into the next one up, a riser joins them (no
                 # advance in between); a ramp rises over a long run.
-                direct = gap[pairs[sel, 3] == b] if kb == ka + 1 else gap[:0]
+                direct = advance[pairs[sel, 3] == b] if kb == ka + 1 else advance[:0]
                 if (len(direct) >= self.min_edge_points
                         and np.median(direct) > self.max_riser_advance_m):
                     break
-                nearer = gap < -0.05
+                nearer = advance < -0.05
                 xy[nearer] = start[nearer]
                 step[nearer] = -np.abs(diff[pairs[sel, 4], cols, :2][nearer])
             groups.append((ka + 1, xy, step))
@@ -450,8 +450,8 @@ class GeometricDetector:
                 gap = number - last
                 base = found[last].distance_m
                 windows = [(base + 0.5 * self.min_run_m * gap, base + self.max_run_m * gap)]
-                landed = any(found[b].distance_m - found[a].distance_m > self.max_run_m * (b - a)
-                             for a, b in itertools.pairwise(sorted(found)))
+                landed = any(found[j].distance_m - found[i].distance_m > self.max_run_m * (j - i)
+                             for i, j in itertools.pairwise(sorted(found)))
                 if len(found) >= 2 and not landed:
                     windows.append((windows[0][1],
                                     base + self.max_run_m * (gap - 1) + self.max_landing_m))
