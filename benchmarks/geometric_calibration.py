@@ -14,25 +14,23 @@ benchmark set. Several folders (say, one rendered with a noisier sensor) pool th
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import minimize
 from scipy.special import expit, logit
 
 from stairsense.eval.dataset import find_samples, load_sample
-from stairsense.eval.metrics import CALIBRATION_BINS
+from stairsense.eval.metrics import calibration
 from stairsense.methods.geometric import GeometricDetector
 
 
-def expected_calibration_error(confidence: np.ndarray, correct: np.ndarray,
-                               n_bins: int = CALIBRATION_BINS) -> float:
-    """Frame-weighted mean over equal-width bins of |fraction correct - mean confidence|."""
-    bins = np.minimum((confidence * n_bins).astype(int), n_bins - 1)
-    total = 0.0
-    for b in np.unique(bins):
-        sel = bins == b
-        total += sel.sum() * abs(correct[sel].mean() - confidence[sel].mean())
-    return total / len(confidence)
+def expected_calibration_error(pairs, confidences: np.ndarray) -> float:
+    """The evaluation's calibration error of the (report, truth) ``pairs`` with their
+    reports' confidences replaced by ``confidences``."""
+    rescored = [(replace(report, confidence=float(c)), truth)
+                for (report, truth), c in zip(pairs, confidences)]
+    return calibration(rescored)["expected_calibration_error"]
 
 
 def main() -> None:
@@ -41,15 +39,15 @@ def main() -> None:
     parser.add_argument("--limit", type=int, default=None)
     args = parser.parse_args()
     detector = GeometricDetector(confidence_scale=1.0, confidence_offset=0.0)
-    evidence, correct = [], []
+    pairs = []
     samples = [s for folder in args.data for s in find_samples(folder)[: args.limit]]
     for i, sample in enumerate(samples):
         frame, truth = load_sample(sample, i)
         report = detector.detect(frame)
         if report.label != "none":
-            evidence.append(float(logit(np.clip(report.confidence, 1e-9, 1 - 1e-9))))
-            correct.append(report.label == truth.label)
-    x, y = np.array(evidence), np.array(correct, dtype=float)
+            pairs.append((report, truth))
+    x = logit(np.clip([report.confidence for report, _ in pairs], 1e-9, 1 - 1e-9))
+    y = np.array([report.label == truth.label for report, truth in pairs], dtype=float)
 
     def nll(params: np.ndarray) -> float:
         p = np.clip(expit(params[0] * x + params[1]), 1e-9, 1 - 1e-9)
@@ -58,8 +56,8 @@ def main() -> None:
     scale, offset = minimize(nll, np.array([1.0, 0.0]), method="Nelder-Mead").x
     print(f"{len(x)} stair reports, {int(y.sum())} right")
     print(f"confidence_scale={scale:.3f}, confidence_offset={offset:.3f}")
-    print(f"expected calibration error: identity {expected_calibration_error(expit(x), y):.3f}"
-          f", fitted {expected_calibration_error(expit(scale * x + offset), y):.3f}")
+    print(f"expected calibration error: identity {expected_calibration_error(pairs, expit(x)):.3f}"
+          f", fitted {expected_calibration_error(pairs, expit(scale * x + offset)):.3f}")
 
 
 if __name__ == "__main__":

@@ -79,6 +79,7 @@ import itertools
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.special import expit
 
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import frame_up
@@ -755,8 +756,10 @@ class GeometricDetector:
         if len(edges) >= 2:
             # A landing (a longer run) is not a tread.
             runs = np.diff([e.distance_m for e in edges])
-            run = float(runs[runs <= self.max_run_m].mean()) if np.any(
-                runs <= self.max_run_m) else float(runs.mean())
+            treads = runs[runs <= self.max_run_m]
+            if not len(treads):
+                return model  # no tread to step on by (the report rejects such a run)
+            run = float(treads.mean())
         else:
             # One edge: the run whose riser band (one rise up, one run on) holds most
             # points, within building norms; far flights often show a single level.
@@ -892,8 +895,7 @@ class GeometricDetector:
     def _calibrated(self, evidence: float) -> float:
         """Confidence from the evidence score: Platt scaling, ``sigmoid(scale * evidence +
         offset)``, fitted by ``benchmarks/geometric_calibration.py``."""
-        return float(1.0 / (1.0 + np.exp(-(self.confidence_scale * evidence
-                                           + self.confidence_offset))))
+        return float(expit(self.confidence_scale * evidence + self.confidence_offset))
 
     def _rise_and_run(self, model: dict):
         """Rise and run of a flight hypothesis fitted over its levels and edges: (rise, its
@@ -1301,11 +1303,10 @@ def _lengthened(report: StairReport, longer: StairReport) -> StairReport:
     """``report`` with the edges that ``longer`` (the same flight) found beyond its last."""
     stairs, n = report.stairs, report.stairs.num_steps
     more = longer.stairs.steps
-    steps = [*stairs.steps[:-1], Step(index=n, rise_m=stairs.steps[-1].rise_m,
-                                      run_m=stairs.steps[-1].run_m or more[n - 1].run_m,
-                                      edge_distance_m=stairs.steps[-1].edge_distance_m)]
-    steps += [Step(index=s.index, rise_m=s.rise_m, run_m=s.run_m,
-                   edge_distance_m=s.edge_distance_m) for s in more[n:]]
+    last = stairs.steps[-1]
+    # The tread after this report's last edge, where only the longer flight saw it.
+    last = replace(last, run_m=more[n - 1].run_m) if last.run_m is None else last
+    steps = [*stairs.steps[:-1], last, *more[n:]]
     extra = {**report.extra, "edges_floor_m": report.extra["edges_floor_m"]
              + longer.extra["edges_floor_m"][n:], "steps_from": longer.extra["hypothesis"]}
     return replace(report, stairs=replace(stairs, num_steps=len(steps), steps=steps),
