@@ -109,6 +109,18 @@ def test_first_drop_is_the_stairwell_not_the_gallery_edge_beyond(index):
         sim.truth.stairs.first_step.distance_m, abs=0.1)
 
 
+@pytest.mark.parametrize("index", [170, 264, 414])
+def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
+    """Benchmark frames (seed 2026) 0.8-1.9 m before a flight down whose lower treads hide
+    under the floor's edge: the rays over it land far below, and the few flying pixels in
+    the jump that agree on a shallow drop must not make it a kerb."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

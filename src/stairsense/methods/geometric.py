@@ -559,7 +559,11 @@ class GeometricDetector:
             near = np.abs(drop - rise) <= 0.03
             below = [lev for lev in levels
                      if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
-            if np.isfinite(rise) and near.sum() >= self.min_edge_points:
+            # Flying pixels in the jump scatter between the floor and what lies beyond:
+            # a few of them can agree on a step-like drop by chance, so the step wins
+            # only where it holds at least half as many points as the deep drop.
+            if (np.isfinite(rise) and near.sum() >= self.min_edge_points
+                    and 2 * near.sum() >= deep_drop.sum()):
                 # Landings beyond are few and far: at least 1.5 cm of honest uncertainty.
                 nosing_levels.append(Level(floor_z - rise, max(0.015, _median_se(drop[near])[1]),
                                            int(near.sum())))
