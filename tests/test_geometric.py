@@ -121,6 +121,19 @@ def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
         sim.truth.stairs.first_step.distance_m, abs=0.05)
 
 
+@pytest.mark.parametrize("index", [151, 246])
+def test_spiral_flight_with_narrow_treads_in_view_is_up(index):
+    """Benchmark frames (seed 2026) 0.8-2.3 m before spiral flights up: where the camera
+    sees them, their treads narrow below a straight flight's (0.12-0.15 m between edge
+    lines), and they are still stairs, at the right distance."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps >= 3
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.1)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

@@ -51,7 +51,9 @@ floor is found):
    longer run; the edges past it count.
    The flight is accepted when rises are regular and rise, run and 2R + T are plausible
    (``step_rule_range_m``: building codes ask 0.55-0.70 m; the range covers every riser
-   0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs). A
+   0.10-0.22 m with every tread 0.20-0.40 m, and old, outdoor and mock-up stairs; runs
+   from ``min_run_m``, or ``min_winder_run_m`` with three edges or more: winders and
+   spiral treads narrow towards their inner side). A
    single edge counts only as a hazard of at least ``single_step_min_rise_m``, above kerb
    height (the simulator's truth uses the same rule at 0.12 m), at least
    ``single_step_min_width_m`` wide (a step across a way, not a box on a table), seen in
@@ -132,7 +134,8 @@ class GeometricDetector:
                  level_tolerance_m: float = 0.035, min_level_points: int = 25,
                  min_edge_points: int = 4, min_seen_edges_to_fill: int = 3,
                  min_rise_m: float = 0.07, max_rise_m: float = 0.24,
-                 min_run_m: float = 0.15, max_run_m: float = 0.55,
+                 min_run_m: float = 0.15, min_winder_run_m: float = 0.12,
+                 max_run_m: float = 0.55,
                  max_riser_advance_m: float = 0.3,
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
@@ -157,6 +160,7 @@ class GeometricDetector:
         self.min_rise_m = min_rise_m
         self.max_rise_m = max_rise_m
         self.min_run_m = min_run_m
+        self.min_winder_run_m = min_winder_run_m
         self.max_run_m = max_run_m
         self.max_riser_advance_m = max_riser_advance_m
         self.single_step_min_rise_m = single_step_min_rise_m
@@ -936,7 +940,10 @@ class GeometricDetector:
             return f"rise {rise:.3f} m outside {self.min_rise_m}-{self.max_rise_m} m"
         if not regular:
             return "irregular rises"
-        if n >= 2 and not (self.min_run_m <= run <= self.max_run_m
+        # Winders and spiral treads narrow towards their inner side: with three edges or
+        # more, runs down to min_winder_run_m.
+        min_run = self.min_winder_run_m if n >= 3 else self.min_run_m
+        if n >= 2 and not (min_run <= run <= self.max_run_m
                            and np.all(runs > 0.5 * self.min_run_m)):
             return f"run {run:.3f} m implausible or irregular"
         lo, hi = self.step_rule_range_m
