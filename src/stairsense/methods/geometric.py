@@ -144,8 +144,8 @@ class GeometricDetector:
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.433,
-                 confidence_offset: float = 0.729):
+                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.551,
+                 confidence_offset: float = 0.549):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
         self.smooth_px = smooth_px
