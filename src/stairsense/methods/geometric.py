@@ -212,17 +212,18 @@ class GeometricDetector:
         raw = cam @ rotation.T.astype(np.float32)
         pts = smooth_along_rows(raw, self.smooth_px)
         diff = row_differences(pts, 1)
-        d_xy = np.hypot(diff[..., 0], diff[..., 1])
+        d_xy = _norm_xy(diff)
         d_z = np.abs(diff[..., 2])
         # Height noise of a row difference: the sensor's z-depth noise (D435 model),
         # scaled by the ray's vertical share.
         with np.errstate(invalid="ignore", divide="ignore"):
             sigma_z = stereo_depth_sigma_m(cam[..., 2], intrinsics.fx)
-            inv_range = 1.0 / np.sqrt(np.einsum("...i,...i", pts, pts))
-            sigma_h = sigma_z * np.abs(pts[..., 2]) * inv_range
+            horizontal = _norm_xy(pts)
+            sigma_per_range = sigma_z / np.sqrt(horizontal * horizontal + pts[..., 2] ** 2)
+            sigma_h = sigma_per_range * np.abs(pts[..., 2])
             # A row's advance must stand out of the range noise: far off, the noise alone
             # makes a wall advance as much as a floor does.
-            sigma_xy = sigma_z * np.hypot(pts[..., 0], pts[..., 1]) * inv_range
+            sigma_xy = sigma_per_range * horizontal
             flat = (valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
                              + self.flat_noise_sigmas * sigma_h)
                     & (d_xy > self.flat_min_advance_sigmas * sigma_xy))
@@ -329,18 +330,19 @@ class GeometricDetector:
             return [], None, 0.0
         min_count = max(self.min_level_points, 0.002 * len(idx))
         peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
-        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
         # Pooled tilt: one (a, b) slope for all levels, removing the IMU's few tenths of a
-        # degree (heights of far levels would otherwise drift by ~1 cm per metre).
-        a, b = _pooled_tilt(p[::4], lab[::4], len(peaks))  # two slopes: a quarter suffices
+        # degree (heights of far levels would otherwise drift by ~1 cm per metre). Two
+        # slopes: a quarter of the points suffices.
+        q = p[::4]
+        a, b = _pooled_tilt(q, _assign(q[:, 2], peaks, self.level_tolerance_m), len(peaks))
         tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
         if 0.0 < tilt < 4.0:
             for grid in (pts, raw, p):
                 grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
             peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
-            lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
         else:
             tilt = 0.0
+        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
         on = lab >= 0
         n = len(peaks)
         count = np.bincount(lab[on], minlength=n).astype(float)
@@ -1072,7 +1074,8 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
             m = np.abs(s - centre) <= window_m
             masks.append(m)
             if m.sum() >= 2:
-                c = g[m] - g[m].mean(axis=0)
+                on = g[m]
+                c = on - on.mean(axis=0)
                 cov += c.T @ c
         vals, vecs = np.linalg.eigh(cov)
         if vals[1] <= 4.0 * vals[0]:
@@ -1091,14 +1094,22 @@ def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None)
     i = int(np.argmax(counts))
     if nearest_share is not None:
         i = int(np.flatnonzero(counts >= min(counts[i], max(3, nearest_share * counts[i])))[0])
-    return float(np.median(ss[i:hi[i]]))
+    # The median of the sorted window, without np.median's overhead (called per group).
+    half, odd = divmod(int(hi[i]) - i, 2)
+    return float(ss[i + half] if odd else 0.5 * (ss[i + half - 1] + ss[i + half]))
+
+
+def _norm_xy(v: np.ndarray) -> np.ndarray:
+    """(...) horizontal length of (..., 3) floor-frame vectors (``np.hypot`` is several
+    times slower on large float32 grids)."""
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
 
 
 def _occluding_jumps(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(rows, cols) of the far side of every jump away in range, walking up each image
     column of the (h, w, 3) floor-frame grid, onto something lower; the near side is two
     rows below (two rows apart, so that a flying pixel in the jump does not split it)."""
-    rng = np.hypot(pts[..., 0], pts[..., 1])
+    rng = _norm_xy(pts)
     near, far = rng[2:], rng[:-2]
     with np.errstate(invalid="ignore"):
         jump = ((far - near > np.maximum(0.06, 0.1 * near))
