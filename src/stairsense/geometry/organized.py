@@ -39,16 +39,15 @@ def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
     window; invalid points do not count). Step edges run along rows, so this lowers noise
     without mixing treads and risers, which are stacked in columns."""
     valid = np.isfinite(grid[..., 0])
-    # x, y, z and the valid count as four channels of one filter pass.
-    filled = np.empty(grid.shape[:2] + (4,), dtype=np.float32)
-    filled[..., :3] = np.where(valid[..., None], grid, np.float32(0.0))
-    filled[..., 3] = valid
-    total = cv2.boxFilter(filled, -1, (width, 1), normalize=False,
+    filled = grid.copy()
+    filled[~valid] = 0.0
+    kernel = (width, 1)
+    total = cv2.boxFilter(filled, -1, kernel, normalize=False, borderType=cv2.BORDER_CONSTANT)
+    count = cv2.boxFilter(valid.astype(np.float32), -1, kernel, normalize=False,
                           borderType=cv2.BORDER_CONSTANT)
+    count[~valid] = np.nan  # invalid points stay invalid (cheaper on the count than after)
     with np.errstate(invalid="ignore", divide="ignore"):
-        out = total[..., :3] / total[..., 3:]
-    out[~valid] = np.nan
-    return out
+        return total / count[..., None]
 
 
 def row_differences(grid: np.ndarray, gap: int = 1) -> np.ndarray:

@@ -325,28 +325,29 @@ class GeometricDetector:
         # edge would make false levels half-way between two treads.
         with np.errstate(invalid="ignore"):
             idx = np.flatnonzero(flat & (np.abs(raw[..., 2]) < 2.6))  # NaN compares False
-        p = raw.reshape(-1, 3)[idx]
         if len(idx) < self.min_level_points:
             return [], None, 0.0
+        heights = raw.reshape(-1, 3)[idx, 2]
         min_count = max(self.min_level_points, 0.002 * len(idx))
-        peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
+        peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
         # Pooled tilt: one (a, b) slope for all levels, removing the IMU's few tenths of a
         # degree (heights of far levels would otherwise drift by ~1 cm per metre). Two
         # slopes: a quarter of the points suffices.
-        q = p[::4]
+        q = raw.reshape(-1, 3)[idx[::4]]
         a, b = _pooled_tilt(q, _assign(q[:, 2], peaks, self.level_tolerance_m), len(peaks))
         tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
         if 0.0 < tilt < 4.0:
-            for grid in (pts, raw, p):
+            for grid in (pts, raw):
                 grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
-            peaks = _histogram_peaks(p[:, 2], LEVEL_BIN_M, 1.5, min_count, 0.05)
+            heights = raw.reshape(-1, 3)[idx, 2]
+            peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
         else:
             tilt = 0.0
-        lab = _assign(p[:, 2], peaks, self.level_tolerance_m)
+        lab = _assign(heights, peaks, self.level_tolerance_m)
         on = lab >= 0
         n = len(peaks)
         count = np.bincount(lab[on], minlength=n).astype(float)
-        z = p[on, 2].astype(float)
+        z = heights[on].astype(float)
         mean = np.bincount(lab[on], z, minlength=n) / np.maximum(count, 1)
         var = np.bincount(lab[on], z * z, minlength=n) / np.maximum(count, 1) - mean ** 2
         # Standard error inflated by 1.25 for the noise correlation along rows.
@@ -758,10 +759,12 @@ class GeometricDetector:
         lat_lo = min(e.lateral_m[0] for e in edges)
         lat_hi = max(e.lateral_m[1] for e in edges)
         lat_lo, lat_hi = lat_lo + 0.1 * (lat_hi - lat_lo), lat_hi - 0.1 * (lat_hi - lat_lo)
-        p, t = p[(t >= lat_lo) & (t <= lat_hi)], t[(t >= lat_lo) & (t <= lat_hi)]
         s = p[:, :2] @ travel.astype(np.float32)
+        # Only points beyond the last edge can show the next one.
+        keep = (t >= lat_lo) & (t <= lat_hi) & (s >= edges[-1].distance_m)
+        s, t, z = s[keep], t[keep], p[keep, 2]
         order = np.argsort(s)
-        s, t, z = s[order], t[order], p[order, 2]
+        s, t, z = s[order], t[order], z[order]
         level = heights[0] + (rise if up else -rise) * len(edges)
         if len(edges) >= 2:
             # A landing (a longer run) is not a tread.
@@ -1153,15 +1156,23 @@ def _nosing_comb(depth_below: np.ndarray, min_rise: float, max_rise: float,
     whatever noise falls on its extra teeth).
     """
     out = np.full(len(depth_below), -1, dtype=np.int32)
+    # Teeth and half-way counts of every candidate rise at once: (rises, teeth) arrays.
+    rises = np.arange(min_rise, max_rise + 1e-9, 0.005)
+    tols = np.maximum(0.02, 0.15 * rises)
+    ratio = depth_below[None, :] / rises[:, None]
+    k = np.rint(ratio).astype(np.intp)
+    on_tooth = (np.abs(depth_below - k * rises[:, None]) <= tols[:, None]) & (k >= 0)
+    k_mid = np.floor(ratio).astype(np.intp) + 1
+    half_way = ((np.abs(depth_below - (k_mid - 0.5) * rises[:, None]) <= tols[:, None])
+                & (k_mid >= 1))
+    width = max(80, int(k.max(initial=0)) + 2, int(k_mid.max(initial=0)) + 2)
+    row = np.arange(len(rises))[:, None] * width
+    size = len(rises) * width
+    all_teeth = np.bincount((row + k)[on_tooth], minlength=size).reshape(-1, width)
+    all_halves = np.bincount((row + k_mid)[half_way], minlength=size).reshape(-1, width)
     combs = []  # (score, rise, tooth half-width, last tooth)
-    for rise in np.arange(min_rise, max_rise + 1e-9, 0.005):
-        tol = max(0.02, 0.15 * rise)
-        k = np.rint(depth_below / rise).astype(np.intp)
-        resid = np.abs(depth_below - k * rise)
-        k_mid = np.floor(depth_below / rise).astype(np.intp) + 1
-        mid = np.abs(depth_below - (k_mid - 0.5) * rise) <= tol
-        teeth = np.bincount(k[(resid <= tol) & (k >= 0)], minlength=80)
-        halves = np.bincount(k_mid[mid & (k_mid >= 1)], minlength=80)
+    for rise, tol, teeth, halves in zip(rises, tols, all_teeth, all_halves):
+        tol = float(tol)
         if teeth[0] < min_count:
             continue
         score, gaps, last = 0.0, 0, 0  # the floor's tooth is in every comb
@@ -1350,7 +1361,8 @@ def _median_se(x: np.ndarray) -> tuple[float, float]:
 
 def _lateral_range(t: np.ndarray) -> tuple[float, float]:
     """The lateral extent (m) of an edge's points ``t``: 2nd to 98th percentile."""
-    return float(np.percentile(t, 2)), float(np.percentile(t, 98))
+    lo, hi = np.percentile(t, [2, 98])
+    return float(lo), float(hi)
 
 
 def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray, shift_after: int | None = None
