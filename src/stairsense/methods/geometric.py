@@ -1055,16 +1055,19 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     foot at floor height). Returns (unit normal, inlier mask per group) or None."""
     angles = np.radians(np.arange(angles_deg[0], angles_deg[1] + 0.5, 2.0))
     normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    score = np.zeros(len(angles))
     half = 0.5 * window_m
-    for g in groups:
-        s = g @ normals.T  # (N, A)
-        # Points per half-window bin, per angle; a window is two adjacent bins.
-        bins = np.floor((s - s.min(axis=0)) / half).astype(np.intp)
-        nb = int(bins.max()) + 2
-        hist = np.bincount((bins + nb * np.arange(len(angles))).ravel(),
-                           minlength=nb * len(angles)).reshape(len(angles), nb)
-        score += (hist[:, :-1] + hist[:, 1:]).max(axis=1)
+    # All groups at once: points per half-window bin, per group and angle, counted from
+    # each group's own lowest projection; a window is two adjacent bins.
+    sizes = np.array([len(g) for g in groups])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    s = np.concatenate(groups) @ normals.T  # (N, A)
+    group = np.repeat(np.arange(len(groups)), sizes)
+    bins = np.floor((s - np.minimum.reduceat(s, starts, axis=0)[group]) / half).astype(np.intp)
+    nb = int(bins.max()) + 2
+    cells = (group[:, None] * len(angles) + np.arange(len(angles))) * nb + bins
+    hist = np.bincount(cells.ravel(), minlength=len(groups) * len(angles) * nb).reshape(
+        len(groups), len(angles), nb)
+    score = (hist[..., :-1] + hist[..., 1:]).max(axis=2).sum(axis=0)
     best = normals[int(np.argmax(score))]
     normal = best
     masks = []
