@@ -244,18 +244,18 @@ class GeometricDetector:
         counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
         np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
         models = []
-        valid_pts = pts[valid]  # (N, 3), for following flights beyond their levels
+        all_pts = pts.reshape(-1, 3)  # (h * w, 3), for following flights beyond their levels
         for direction in ("up", "down"):
             start = self._lowest_start(levels, counts, floor) if direction == "up" else floor
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
-                model = self._flight(pts, valid_pts, diff, transitions, vertical, levels,
+                model = self._flight(pts, all_pts, diff, transitions, vertical, levels,
                                      chain, direction)
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
                 models.append(model)
         jumps = _occluding_jumps(pts)
-        models.append(self._nosing_flight(raw, raw, valid_pts, jumps, levels, floor, "nosings"))
+        models.append(self._nosing_flight(raw, raw, all_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
         outcomes = [self._report(m, m.get("camera_height_m", camera_height), frame)
@@ -265,7 +265,7 @@ class GeometricDetector:
         # where the raw ones make no plausible flight.
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
-            averaged = self._nosing_flight(raw, pts, valid_pts, jumps, levels, floor,
+            averaged = self._nosing_flight(raw, pts, all_pts, jumps, levels, floor,
                                            "nosings-averaged")
             # Averaging along rows smears nosings that cross the view obliquely: averaged
             # points are trusted for flights within 45 deg of facing the camera.
@@ -366,7 +366,8 @@ class GeometricDetector:
                        for lev in levels])
         if not ok.any():
             return None
-        lab = np.where(np.isin(level_of, np.flatnonzero(ok)), level_of, -1)[::-1]
+        # A lookup table whose last entry (index -1: no level) is False.
+        lab = np.where(np.append(ok, False)[level_of], level_of, -1)[::-1]
         has = lab >= 0
         first_row = np.argmax(has, axis=0)
         cols = np.flatnonzero(has.any(axis=0))
@@ -402,11 +403,11 @@ class GeometricDetector:
                               self.max_rise_m, lambda i, j: counts[i, j],
                               self.min_edge_points)
 
-    def _flight(self, pts, valid_pts, diff, pairs, vertical, levels, chain, direction):
+    def _flight(self, pts, all_pts, diff, pairs, vertical, levels, chain, direction):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
         transitions), their shared direction and distances; an edge hidden by a missing
         level is filled in one run on; None without a well-supported edge. ``pts`` is the
-        (h, w, 3) grid, ``valid_pts`` its valid points (N, 3)."""
+        (h, w, 3) grid, ``all_pts`` its points as (h * w, 3)."""
         groups = []
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
@@ -498,9 +499,9 @@ class GeometricDetector:
         model = {"hypothesis": "levels", "direction": direction, "travel": travel,
                  "edges": edges, "levels": [levels[j] for j, _ in kept],
                  "level_k": [k for _, k in kept]}
-        return self._extend(valid_pts, model)
+        return self._extend(all_pts, model)
 
-    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, valid_pts: np.ndarray, jumps,
+    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, all_pts: np.ndarray, jumps,
                        levels: list[Level], floor: int, hypothesis: str) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
@@ -585,7 +586,7 @@ class GeometricDetector:
                 nosing_levels.append(max(below, key=lambda lev: lev.count))
             else:
                 return None
-        return self._extend(valid_pts, {
+        return self._extend(all_pts, {
             "hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
             "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))})
 
@@ -734,14 +735,14 @@ class GeometricDetector:
                 best, best_count = chain, count
         return best
 
-    def _extend(self, valid_pts: np.ndarray, model: dict) -> dict:
+    def _extend(self, all_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
         show risers only); descending, the visible strip of the last tread, whose far
         end is the next nosing. The run comes from the edges found, or for a single
-        ascending edge from the riser band that best fits one. ``valid_pts``: (N, 3) the
-        frame's valid floor-frame points."""
+        ascending edge from the riser band that best fits one. ``all_pts``: (N, 3) the
+        frame's floor-frame points, NaN where invalid (NaN compares False: they drop out)."""
         edges: list[Edge] = model["edges"]
         up = model["direction"] == "up"
         heights = [lev.height_m for lev in model["levels"]]
@@ -753,7 +754,7 @@ class GeometricDetector:
             return model  # an edge no hazard alone (a kerb) is not followed on guesswork
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
-        p = valid_pts
+        p = all_pts
         t = p[:, :2] @ side.astype(np.float32)
         # The middle of the flight's width: side walls and railings stay out.
         lat_lo = min(e.lateral_m[0] for e in edges)
@@ -1028,15 +1029,14 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     column (away from the camera), the last point of one level before the next level
     begins, and the first point of that next level. The next level must hold for two
     points in a row (a lone point is noise)."""
-    h, w = level_of.shape
+    h = level_of.shape[0]
     lab = level_of[::-1]  # row 0 is now the bottom of the image
     rows = np.arange(h)[:, None]
     idx = np.where(lab >= 0, rows, -1)
     last = np.maximum.accumulate(idx, axis=0)
     prev = np.full_like(last, -1)
     prev[1:] = last[:-1]
-    cols = np.broadcast_to(np.arange(w), (h, w))
-    prev_lab = np.where(prev >= 0, lab[np.maximum(prev, 0), cols], -1)
+    prev_lab = np.where(prev >= 0, np.take_along_axis(lab, np.maximum(prev, 0), axis=0), -1)
     confirm = np.full_like(lab, -1)
     confirm[:-1] = lab[1:]
     change = (lab >= 0) & (prev_lab >= 0) & (prev_lab != lab) & (confirm == lab)
