@@ -1000,7 +1000,11 @@ def _assign(z: np.ndarray, peaks: np.ndarray, tol_m: float) -> np.ndarray:
         gaps = np.diff(peaks)
         tol[:-1] = np.minimum(tol[:-1], 0.45 * gaps)
         tol[1:] = np.minimum(tol[1:], 0.45 * gaps)
-    nearest = np.searchsorted(0.5 * (peaks[1:] + peaks[:-1]), z)
+    # The nearest peak: how many of the mid-points between peaks lie below z (as
+    # np.searchsorted, but far faster for a few sorted mid-points and many heights).
+    nearest = np.zeros(len(z), dtype=np.intp)
+    for mid in 0.5 * (peaks[1:] + peaks[:-1]):
+        nearest += z > mid
     ok = np.abs(z - peaks[nearest]) <= tol[nearest]
     return np.where(ok, nearest, -1).astype(np.int32)
 
