@@ -1002,11 +1002,13 @@ def _assign(z: np.ndarray, peaks: np.ndarray, tol_m: float) -> np.ndarray:
         tol[1:] = np.minimum(tol[1:], 0.45 * gaps)
     # The nearest peak: how many of the mid-points between peaks lie below z (as
     # np.searchsorted, but far faster for a few sorted mid-points and many heights).
-    nearest = np.zeros(len(z), dtype=np.intp)
+    z = np.asarray(z, dtype=float)  # once, not in every comparison
+    nearest = np.zeros(len(z), dtype=np.int32)
     for mid in 0.5 * (peaks[1:] + peaks[:-1]):
         nearest += z > mid
     ok = np.abs(z - peaks[nearest]) <= tol[nearest]
-    return np.where(ok, nearest, -1).astype(np.int32)
+    nearest[~ok] = -1
+    return nearest
 
 
 def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, float]:
