@@ -254,7 +254,7 @@ class GeometricDetector:
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
                 models.append(model)
-        jumps = _occluding_jumps(pts)
+        jumps = _occluding_jumps(pts, horizontal)  # the tilt fit changed heights only
         models.append(self._nosing_flight(raw, raw, all_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
@@ -1117,12 +1117,12 @@ def _norm_xy(v: np.ndarray) -> np.ndarray:
     return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
 
 
-def _occluding_jumps(pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(rows, cols) of the far side of every jump away in range, walking up each image
-    column of the (h, w, 3) floor-frame grid, onto something lower; the near side is two
-    rows below (two rows apart, so that a flying pixel in the jump does not split it)."""
-    rng = _norm_xy(pts)
-    near, far = rng[2:], rng[:-2]
+    column of the (h, w, 3) floor-frame grid (``horizontal``: its (h, w) horizontal ranges,
+    :func:`_norm_xy`), onto something lower; the near side is two rows below (two rows
+    apart, so that a flying pixel in the jump does not split it)."""
+    near, far = horizontal[2:], horizontal[:-2]
     with np.errstate(invalid="ignore"):
         jump = ((far - near > np.maximum(0.06, 0.1 * near))
                 & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
