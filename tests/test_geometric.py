@@ -134,6 +134,21 @@ def test_spiral_flight_with_narrow_treads_in_view_is_up(index):
         sim.truth.stairs.first_step.distance_m, abs=0.1)
 
 
+def test_risers_of_a_low_camera_are_found_beside_a_wall_at_a_riser_distance():
+    """Benchmark frame 406 (seed 2026): a camera 0.4 m high, 0.8 m before an L-shaped flight
+    up, sees risers and hardly any floor; the upper flight's side wall, one riser's
+    distance away, fills every height band and outnumbers the second riser. The flight is
+    up, at the right distance and rise."""
+    sim = generate.render_frame(2026, 406, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps >= 3
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.015)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

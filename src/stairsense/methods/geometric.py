@@ -690,7 +690,10 @@ class GeometricDetector:
             hist = np.bincount(band[core] * nb + s_bin[core],
                                minlength=(band.max() + 1) * nb).reshape(-1, nb)
             window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
-            chain = self._riser_chain(window, bin_m, tol)
+            # A riser fills its own band only; a wall at that distance fills the next too.
+            above = np.vstack([window[1:], np.zeros_like(window[:1])])
+            riser_like = np.maximum(window - above, 0)
+            chain = self._riser_chain(riser_like, bin_m, tol)
             n = len(chain)
             inliers = window[np.arange(n), chain]
             # Most points of the bands pile up at their risers (a slope or a wall spreads
@@ -702,37 +705,43 @@ class GeometricDetector:
 
     def _riser_chain(self, window: np.ndarray, bin_m: float, tol: float) -> list[int]:
         """The flight through height bands, from the floor up: for each band, the distance
-        bin (``window``: (bands, bins) points within a riser's width of each bin, bins
-        ``bin_m`` apart) with most points among those one plausible run beyond the band
+        bin (``window``: (bands, bins) riser evidence, the points within a riser's width
+        of each bin less those of the band above, bins ``bin_m`` apart) with most points among those one plausible run beyond the band
         before, and after the first run within 35 % (plus ``tol``) of it; until a band has
         fewer than ``min_edge_points`` there. The strongest three starts in the floor's
-        band are tried (a wall or a post can outnumber the first riser); the chain with
-        most points wins. Returns its bins."""
-        first = window[0]
-        peak = ((first >= self.min_edge_points) & (first >= np.r_[0, first[:-1]])
-                & (first >= np.r_[first[1:], 0]))
-        starts = np.flatnonzero(peak)
+        band and, for each, the strongest three second risers are tried (a wall or a post
+        can outnumber the first riser or the second); the chain with most risers, then
+        most points, wins. Returns its bins."""
+        def peaks(row: np.ndarray, offset: int = 0) -> np.ndarray:
+            """The strongest three local maxima of ``row`` with enough points, as bins."""
+            top = np.flatnonzero((row >= self.min_edge_points) & (row >= np.r_[0, row[:-1]])
+                                 & (row >= np.r_[row[1:], 0]))
+            return offset + top[np.argsort(-row[top], kind="stable")][:3]
+
+        def within(lo: float, hi: float) -> tuple[int, int]:
+            return int(np.ceil(lo)), min(int(np.floor(hi)), window.shape[1] - 1)
+
         best: list[int] = []
         best_count = -1
-        for start in starts[np.argsort(-first[starts])][:3]:
-            chain = [int(start)]
-            while len(chain) < len(window):
-                prev = chain[-1]
-                lo, hi = prev + self.min_run_m / bin_m, prev + self.max_run_m / bin_m
-                if len(chain) >= 2:
-                    run = chain[1] - chain[0]
+        for start in peaks(window[0]):
+            lo, hi = within(start + self.min_run_m / bin_m, start + self.max_run_m / bin_m)
+            seconds = (peaks(window[1, lo:hi + 1], lo) if len(window) > 1 and lo <= hi
+                       else np.zeros(0, dtype=np.intp))
+            for chain in [[int(start), int(b)] for b in seconds] or [[int(start)]]:
+                while len(chain) >= 2 and len(chain) < len(window):
+                    prev, run = chain[-1], chain[1] - chain[0]
                     slack = 0.35 * run + tol / bin_m
-                    lo, hi = max(lo, prev + run - slack), min(hi, prev + run + slack)
-                lo, hi = int(np.ceil(lo)), min(int(np.floor(hi)), window.shape[1] - 1)
-                if lo > hi:
-                    break
-                row = window[len(chain), lo:hi + 1]
-                if row.max() < self.min_edge_points:
-                    break
-                chain.append(lo + int(np.argmax(row)))
-            count = int(window[np.arange(len(chain)), chain].sum())
-            if len(chain) > len(best) or (len(chain) == len(best) and count > best_count):
-                best, best_count = chain, count
+                    lo, hi = within(max(prev + self.min_run_m / bin_m, prev + run - slack),
+                                    min(prev + self.max_run_m / bin_m, prev + run + slack))
+                    if lo > hi:
+                        break
+                    row = window[len(chain), lo:hi + 1]
+                    if row.max() < self.min_edge_points:
+                        break
+                    chain.append(lo + int(np.argmax(row)))
+                count = int(window[np.arange(len(chain)), chain].sum())
+                if len(chain) > len(best) or (len(chain) == len(best) and count > best_count):
+                    best, best_count = chain, count
         return best
 
     def _extend(self, all_pts: np.ndarray, model: dict) -> dict:
