@@ -149,6 +149,19 @@ def test_risers_of_a_low_camera_are_found_beside_a_wall_at_a_riser_distance():
                                                          abs=0.015)
 
 
+@pytest.mark.parametrize("index", [408, 101])
+def test_ascending_flight_is_followed_across_its_landing(index):
+    """Benchmark frames (seed 2026) of flights up with a landing, 1.0 m (levels) and 5.7 m
+    (risers alone) away: the risers beyond the landing are found and counted, and the
+    tread depth stays the steps' own."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+    assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
+                                                        abs=0.02)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

@@ -276,7 +276,8 @@ class GeometricDetector:
         # nosings win over any flight).
         if not any(isinstance(r, StairReport) and (r.label == "up" or r.extra["hypothesis"]
                                                    != "levels") for r in outcomes):
-            risers = self._riser_flight(pts, valid & ~flat, levels[floor], intrinsics.fx)
+            risers = self._riser_flight(pts, all_pts, valid & ~flat, levels[floor],
+                                        intrinsics.fx)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
         lap("risers")
@@ -590,8 +591,8 @@ class GeometricDetector:
             "hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
             "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))})
 
-    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray, floor: Level, fx: float
-                      ) -> dict | None:
+    def _riser_flight(self, pts: np.ndarray, all_pts: np.ndarray, steep: np.ndarray,
+                      floor: Level, fx: float) -> dict | None:
         """Ascending stairs from their risers alone: far away or from a low camera, treads
         above eye height are unseen and those below are slivers, but riser k fills the
         height band [k R, (k + 1) R] above the floor at one distance, s_0 + k T. For each
@@ -600,7 +601,8 @@ class GeometricDetector:
         whose bands each pile up at one distance, one run further per band, from the
         floor up, wins. Points pile up along the travel direction found by the Hough
         search over 8 cm height slices. ``fx``: the focal length (px), for the noise.
-        None without at least three risers."""
+        The flight is then followed over ``all_pts`` (:meth:`_extend`). None without at
+        least three risers."""
         p = pts[steep]
         dz = p[:, 2] - floor.height_m
         p = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)]  # NaN compares False
@@ -671,8 +673,9 @@ class GeometricDetector:
         if n < 3:
             return None
         edges, levels = edges[:n], levels[:n]
-        return {"hypothesis": "risers", "direction": "up", "travel": travel, "edges": edges,
-                "levels": levels, "level_k": list(range(len(levels)))}
+        return self._extend(all_pts, {"hypothesis": "risers", "direction": "up",
+                                      "travel": travel, "edges": edges, "levels": levels,
+                                      "level_k": list(range(len(levels)))})
 
     def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float):
         """Of the candidate ``rises``, the one whose height bands (``dz``: heights above
@@ -783,7 +786,9 @@ class GeometricDetector:
             if not len(treads):
                 return model  # no tread to step on by (the report rejects such a run)
             run = float(treads.mean())
+            landing_crossed = len(treads) < len(runs)  # one landing at most
         else:
+            landing_crossed = False
             # One edge: the run whose riser band (one rise up, one run on) holds most
             # points, within building norms; far flights often show a single level.
             last = edges[0].distance_m
@@ -794,10 +799,9 @@ class GeometricDetector:
             if max(counts) < self.min_extension_points:
                 return model
             run = float(runs[int(np.argmax(counts))])
-        extended = list(edges)
-        while len(extended) < 40:
-            last = extended[-1].distance_m
-            predicted = last + run
+
+        def edge_near(predicted: float, last: float) -> Edge | None:
+            """The next edge where the points confirm one near ``predicted``, or None."""
             # Points sorted by s: the band of s to look in is one slice.
             # Descending, the strip must end near the prediction: a floor at the foot of
             # the flight goes on past it.
@@ -810,18 +814,37 @@ class GeometricDetector:
                 # A riser ends one rise up; a wall or a door at that distance goes on.
                 above = (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
                 if above.sum() > 0.3 * box.sum():
-                    break
+                    return None
             else:
                 box = np.abs(zb - level) < max(0.03, 0.25 * rise)
             count = int(box.sum())
             if count < self.min_extension_points:
-                break
+                return None
             median, se = _median_se(sb[box])
             found = median if up else float(np.percentile(sb[box], 95))
             lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
+                return None
+            return Edge(found, se, lateral, count)
+
+        extended = list(edges)
+        while len(extended) < 40:
+            last = extended[-1].distance_m
+            edge = edge_near(last + run, last)
+            if edge is None and up and len(extended) >= 2 and not landing_crossed:
+                # A landing (longer than any tread): the flight goes on at the nearest
+                # riser band within max_landing_m (kept only if a regular run follows).
+                i, j = np.searchsorted(s, [last + self.max_run_m, last + self.max_landing_m])
+                riser = s[i:j][(z[i:j] > level + 0.2 * rise) & (z[i:j] < level + 0.8 * rise)]
+                ends = np.searchsorted(riser, riser + 0.3 * run) - np.arange(len(riser))
+                start = np.flatnonzero(ends >= self.min_extension_points)
+                if len(start):
+                    edge = edge_near(float(np.median(
+                        riser[start[0]:start[0] + ends[start[0]]])), last)
+                    landing_crossed = edge is not None
+            if edge is None:
                 break
-            extended.append(Edge(found, se, lateral, count))
+            extended.append(edge)
             level += rise if up else -rise
         return {**model, "edges": extended}
 
