@@ -694,8 +694,9 @@ class GeometricDetector:
                                minlength=(band.max() + 1) * nb).reshape(-1, nb)
             window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
             # A riser fills its own band only; a wall at that distance fills the next too.
-            above = np.vstack([window[1:], np.zeros_like(window[:1])])
-            riser_like = np.maximum(window - above, 0)
+            riser_like = window.copy()
+            riser_like[:-1] -= window[1:]
+            np.maximum(riser_like, 0, out=riser_like)
             chain = self._riser_chain(riser_like, bin_m, tol)
             n = len(chain)
             inliers = window[np.arange(n), chain]
@@ -717,8 +718,9 @@ class GeometricDetector:
         most points, wins. Returns its bins."""
         def peaks(row: np.ndarray, offset: int = 0) -> np.ndarray:
             """The strongest three local maxima of ``row`` with enough points, as bins."""
-            top = np.flatnonzero((row >= self.min_edge_points) & (row >= np.r_[0, row[:-1]])
-                                 & (row >= np.r_[row[1:], 0]))
+            padded = np.concatenate(([0], row, [0]))
+            top = np.flatnonzero((row >= self.min_edge_points) & (row >= padded[:-2])
+                                 & (row >= padded[2:]))
             return offset + top[np.argsort(-row[top], kind="stable")][:3]
 
         def within(lo: float, hi: float) -> tuple[int, int]:
