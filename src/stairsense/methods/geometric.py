@@ -27,7 +27,8 @@ floor is found):
    share one direction (Hough search and pooled principal axis), which gives the heading;
    riser points, where seen, fix each foot line; an edge too thin to see is placed from the
    others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is
-   followed past its last level one run at a time (:meth:`_extend`). Ascending, a level
+   followed past its last level one run at a time (:meth:`_extend`; ascending, also across
+   one landing, to the nearest riser band beyond it). Ascending, a level
    must run straight into the next one up (a riser between): where the next level begins
    more than ``max_riser_advance_m`` farther on, a slope joins them (a ramp) and the
    flight ends there.
@@ -43,7 +44,8 @@ floor is found):
 7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
    low camera only the risers show. Cut the non-flat points into height bands [k R,
    (k + 1) R] above the floor; for the right R each band piles up at one distance, one
-   run further per band (:meth:`_riser_flight`); at least three risers.
+   run further per band (:meth:`_riser_flight`; a wall fills the band above as well, a
+   riser does not); at least three risers, then followed as in 5.
 8. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    A landing (one run longer than ``max_run_m``, up to ``max_landing_m``, with regular
