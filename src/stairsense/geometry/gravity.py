@@ -9,12 +9,20 @@ from stairsense.geometry.organized import grid_normals, smooth_along_rows
 # Up directions a body-worn or robot camera can have, in the camera frame (x right, y down,
 # z forward): pitched -20 (up) to 85 deg (down), rolled at most 30 deg.
 _MAX_PITCH_UP_DEG, _MAX_PITCH_DOWN_DEG, _MAX_ROLL_DEG = 20.0, 85.0, 30.0
+# A largest family that would pitch the camera over 60 deg down yields to a perpendicular
+# one that pitches it under 30 deg with at least a quarter of its votes (estimate_up).
+_STEEP_PITCH_DOWN_DEG, _LEVEL_PITCH_DOWN_DEG, _FLOOR_SHARE_OF_STEEP = 60.0, 30.0, 0.25
+
+
+def _pitch_down_deg(up: np.ndarray) -> np.ndarray:
+    """(N,) camera pitch below the horizon (deg) were the unit vectors (N, 3) "up"."""
+    return np.degrees(np.arctan2(-up[:, 2], -up[:, 1]))
 
 
 def plausible_up(normals: np.ndarray) -> np.ndarray:
     """(N,) bool: unit camera-frame vectors (N, 3) that could be "up" for an upright camera."""
     n = np.asarray(normals)
-    pitch_down = np.degrees(np.arctan2(-n[:, 2], -n[:, 1]))
+    pitch_down = _pitch_down_deg(n)
     roll = np.degrees(np.arcsin(np.clip(n[:, 0], -1.0, 1.0)))
     return ((pitch_down > -_MAX_PITCH_UP_DEG) & (pitch_down < _MAX_PITCH_DOWN_DEG)
             & (np.abs(roll) < _MAX_ROLL_DEG))
@@ -23,7 +31,11 @@ def plausible_up(normals: np.ndarray) -> np.ndarray:
 def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 200,
                 sample: int = 4000) -> tuple[np.ndarray | None, float]:
     """The up direction (unit, camera frame) as the largest family of parallel normals among
-    the plausible ones, and the share of those normals that support it.
+    the plausible ones, and the share of those normals that support it. A largest family
+    that would pitch the camera more than 60 deg down yields to one about perpendicular to
+    it that pitches it less than 30 deg down with at least a quarter of its votes (risers
+    or walls faced by a camera pitched up pass for a floor seen from above; a camera that
+    does look steeply down sees mostly floor).
 
     ``normals``: (N, 3) unit normals (any NaN rows are ignored). Candidates and voters are
     evenly strided subsets, so the result is deterministic. Returns ``(None, 0.0)`` when
@@ -38,7 +50,19 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
     cands = n[:: max(1, len(n) // candidates)]
     cos_in = np.float32(np.cos(np.radians(inlier_deg)))
     votes = (cands @ voters.T > cos_in).sum(axis=1)
-    best = cands[int(np.argmax(votes))]
+    i = int(np.argmax(votes))
+    pitch = _pitch_down_deg(cands)
+    if pitch[i] > _STEEP_PITCH_DOWN_DEG:
+        # A camera pitched steeply down sees mostly floor. Where a family at least
+        # perpendicular-ish to the largest one, that a near-level camera would call up,
+        # has a good share of its votes, the largest is walls or risers faced by a camera
+        # pitched up (they pass for a floor seen from above) and the other is the floor.
+        other = ((np.abs(cands @ cands[i]) < np.cos(np.radians(60.0)))
+                 & (pitch < _LEVEL_PITCH_DOWN_DEG)
+                 & (votes >= _FLOOR_SHARE_OF_STEEP * votes[i]))
+        if other.any():
+            i = int(np.flatnonzero(other)[np.argmax(votes[other])])
+    best = cands[i]
     for _ in range(2):  # refine: mean of the inliers, twice
         inliers = voters[voters @ best > cos_in]
         best = inliers.mean(axis=0)

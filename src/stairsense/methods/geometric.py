@@ -6,8 +6,10 @@ floor is found):
 1. **Grid.** The depth image is thinned to about 240 x 212 points (rows kept denser than
    columns: step edges run along image rows) and turned into camera-frame points.
 2. **Gravity.** From the camera JSON's IMU vector when given; otherwise the largest family
-   of parallel surface normals that an upright camera could call "up"
-   (:func:`stairsense.geometry.gravity.estimate_up`). Either is refined below.
+   of parallel surface normals that an upright camera could call "up", unless it would
+   pitch the camera steeply down and a perpendicular family with a quarter of its votes
+   keeps it near level (:func:`stairsense.geometry.gravity.estimate_up`). Either is
+   refined below.
 3. **Surfaces.** Points go to the floor frame and are averaged along image rows (never across
    them, so treads and risers do not mix). A point is *flat* where its surface, followed down
    the image column, rises less than ``flat_slope_deg`` (plus the D435 height noise there)
