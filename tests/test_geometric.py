@@ -162,6 +162,21 @@ def test_ascending_flight_is_followed_across_its_landing(index):
                                                         abs=0.02)
 
 
+def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
+    """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before a 0.20 m drop;
+    the lower treads are out of sight and what the comb finds beyond the drop (0.5 m
+    apart) is no plausible flight. The drop-off alone is the hazard: down, at its
+    distance, with its rise."""
+    sim = generate.render_frame(2026, 225, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == 1
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.015)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

@@ -41,8 +41,9 @@ floor is found):
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
-   nosing as in 5. Descending flights are judged by this hypothesis where it makes a
-   plausible flight.
+   nosing as in 5. Where no hypothesis makes a plausible flight, the first nosing (the
+   floor's drop-off, the surest) is judged alone as a single step. Descending flights are
+   judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
    low camera only the risers show. Cut the non-flat points into height bands [k R,
    (k + 1) R] above the floor; for the right R each band piles up at one distance, one
@@ -264,6 +265,7 @@ class GeometricDetector:
         lap("edges")
         outcomes = [self._report(m, m.get("camera_height_m", camera_height), frame)
                     for m in models]
+        nosings = [m for m in models if m["hypothesis"] == "nosings"]
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
         # found more often but pulled down on oblique nosings: the averaged ones only
         # where the raw ones make no plausible flight.
@@ -275,6 +277,7 @@ class GeometricDetector:
             # points are trusted for flights within 45 deg of facing the camera.
             if averaged is not None and abs(_heading_deg(averaged["travel"])) <= 45.0:
                 outcomes.append(self._report(averaged, camera_height, frame))
+                nosings.append(averaged)
         lap("model")
         # Risers only where nothing else is plausible that they could beat (descending
         # nosings win over any flight).
@@ -288,6 +291,12 @@ class GeometricDetector:
         if not outcomes:
             return none("no step edges", camera_height)
         reports = [r for r in outcomes if isinstance(r, StairReport)]
+        if not reports:
+            # The floor's drop-off is the surest nosing: where the nosings found beyond it
+            # make no plausible flight, and nothing else does, it may be a step down alone.
+            alone = [self._report(_first_edges(m, 1), camera_height, frame)
+                     for m in nosings if len(m["edges"]) >= 2]
+            reports = [r for r in alone if isinstance(r, StairReport)]
         if not reports:
             return none("no plausible flight: " + "; ".join(outcomes), camera_height)
         # An ascending flight starts below the floor, its first tread filling the bottom of
@@ -863,10 +872,7 @@ class GeometricDetector:
                                      max_landing_m=self.max_landing_m)
         if n == len(model["edges"]):
             return {**model, "landing": landing}
-        keep = [i for i, k in enumerate(model["level_k"]) if k <= n]
-        return {**model, "edges": model["edges"][:n], "landing": landing,
-                "levels": [model["levels"][i] for i in keep],
-                "level_k": [model["level_k"][i] for i in keep]}
+        return {**_first_edges(model, n), "landing": landing}
 
     def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | str:
         """The SPEC report of a flight hypothesis, or why it is not a plausible flight."""
@@ -1321,6 +1327,14 @@ def _regular_prefix(distances: list[float], min_run_m: float, max_run_m: float,
             continue
         return i + 1, landing
     return len(distances), landing
+
+
+def _first_edges(model: dict, n: int) -> dict:
+    """A flight hypothesis cut to its first ``n`` edges and the levels they join."""
+    keep = [i for i, k in enumerate(model["level_k"]) if k <= n]
+    return {**model, "edges": model["edges"][:n],
+            "levels": [model["levels"][i] for i in keep],
+            "level_k": [model["level_k"][i] for i in keep]}
 
 
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
