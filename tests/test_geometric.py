@@ -177,6 +177,19 @@ def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
                                                          abs=0.015)
 
 
+@pytest.mark.parametrize("index", [47, 128])
+def test_edge_found_on_the_next_edges_line_is_placed_from_the_others(index):
+    """Benchmark frames (seed 2026) 0.3-0.9 m before flights up with landings, where the
+    points of one edge pile up on the next edge's line: that edge is placed from the
+    others, and the flight is counted in full from its first step."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

@@ -27,8 +27,8 @@ floor is found):
    a level of the flight, where a level beyond it begins, marks a point of the next step
    edge (through open risers, the nearer start of the upper level does). The edge lines
    share one direction (Hough search and pooled principal axis), which gives the heading;
-   riser points, where seen, fix each foot line; an edge too thin to see is placed from the
-   others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is
+   riser points, where seen, fix each foot line; an edge too thin to see (or found on the
+   next edge's line) is placed from the others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is
    followed past its last level one run at a time (:meth:`_extend`; ascending, also across
    one landing, to the nearest riser band beyond it). Ascending, a level
    must run straight into the next one up (a riser between): where the next level begins
@@ -502,6 +502,12 @@ class GeometricDetector:
                 if foot is not None:
                     distance, se = foot
             found[number] = Edge(distance, se, lateral, len(s))
+        for number in sorted(found)[:-1]:
+            if (number + 1 in found and abs(found[number + 1].distance_m
+                                            - found[number].distance_m) < 0.5 * self.min_run_m):
+                # An edge on the next one's line (through open risers the next level's
+                # start can lie at the nosing beyond) is unseen: placed from the others.
+                del found[number]
         if not found:
             return None
         if 1 not in found and len(found) < 2:
