@@ -190,6 +190,21 @@ def test_edge_found_on_the_next_edges_line_is_placed_from_the_others(index):
         sim.truth.stairs.first_step.distance_m, abs=0.05)
 
 
+@pytest.mark.parametrize("index", [194, 579])
+def test_first_tread_filling_the_view_with_the_floor_beside_it(index):
+    """Benchmark frames (seed 2026): cameras 0.4 and 0.85 m high right before narrow
+    flights up (first risers 0.5 and 0.8 m away). The first tread fills the bottom of the
+    view and the floor shows only beside and beyond it: the flight starts one step below
+    that tread, the camera height is measured from the floor."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+    assert report.camera_height_m == pytest.approx(sim.truth.camera_height_m, abs=0.03)
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+
+
 @pytest.mark.parametrize("closed_risers", [True, False])
 def test_standing_right_before_a_flight_is_up_from_the_real_floor(closed_risers):
     """A first step 0.3 m ahead: its tread fills the bottom of the view and passes for the

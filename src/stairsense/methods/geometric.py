@@ -20,7 +20,9 @@ floor is found):
    floors. A pooled tilt fit (one slope for all levels, a height per level) removes the
    IMU's tilt error. The floor is the level met first, lowest in the image, in most image
    columns, 0.15-2.2 m below the camera (or, for an ascending flight, the level below it
-   that runs into it: a first tread can fill the bottom of the view); the camera height is
+   that runs into it: a first tread can fill the bottom of the view; where instead that
+   tread runs into a level one rise below, the floor showing beside and beyond a narrow
+   flight, a second hypothesis starts the flight one step lower); the camera height is
    measured from it.
 5. **Levels hypothesis.** The stairs graph is the regular rise R that explains most levels
    as the floor plus k R (:func:`_regular_chain`). Walking up each image column, the end of
@@ -259,6 +261,8 @@ class GeometricDetector:
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
                 models.append(model)
+                if model is not None and direction == "up":
+                    models.append(self._from_floor_around(model, levels, counts, start))
         jumps = _occluding_jumps(pts, horizontal)  # the tilt fit changed heights only
         models.append(self._nosing_flight(raw, raw, all_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
@@ -404,6 +408,36 @@ class GeometricDetector:
             if not below:
                 return start
             start = max(below, key=lambda j: counts[j, start])
+
+    def _from_floor_around(self, model: dict, levels: list[Level], counts: np.ndarray,
+                           start: int) -> dict | None:
+        """An ascending flight whose start is really its first tread: right before a narrow
+        flight, the tread fills the bottom of the view and the floor shows only beside and
+        beyond it (``start`` runs into it in ``min_edge_points`` image columns, never the
+        other way). A level with at least a fifth of the start's points, one step-like
+        rise lower and within camera-height range, is then taken for the floor, and the
+        flight gets one more edge, unseen, one run before its first (a second hypothesis:
+        the report's fit judges whether the rises stay regular). None without such a
+        level or without two edges to give the run."""
+        lo, hi = self.camera_height_range_m
+        around = [j for j, lev in enumerate(levels)
+                  if self.min_rise_m <= levels[start].height_m - lev.height_m
+                  <= self.max_rise_m and lo <= -lev.height_m <= hi
+                  and lev.count > 0.2 * levels[start].count
+                  and counts[start, j] >= self.min_edge_points]
+        edges: list[Edge] = model["edges"]
+        runs = np.diff([e.distance_m for e in edges])
+        runs = runs[(runs >= self.min_winder_run_m) & (runs <= self.max_run_m)]
+        if not around or not len(runs):
+            return None
+        first = edges[0].distance_m - float(np.median(runs))
+        if first < 0.1:
+            return None  # the camera would stand on the flight
+        floor = levels[max(around, key=lambda j: levels[j].count)]
+        unseen = Edge(first, 2.0 * edges[0].distance_se_m + 0.01, edges[0].lateral_m, 0)
+        return {**model, "edges": [unseen, *edges], "levels": [floor, *model["levels"]],
+                "level_k": [0, *(k + 1 for k in model["level_k"])],
+                "camera_height_m": -floor.height_m}
 
     def _chain(self, levels: list[Level], counts: np.ndarray, floor: int,
                direction: str) -> list[tuple[int, int]]:
