@@ -163,18 +163,21 @@ def test_ascending_flight_is_followed_across_its_landing(index):
 
 
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
-    """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before a 0.20 m drop;
-    the lower treads are out of sight and what the comb finds beyond the drop (0.5 m
-    apart) is no plausible flight. The drop-off alone is the hazard: down, at its
-    distance, with its rise."""
+    """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
+    five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond
+    the drop is no plausible flight. The drop-off alone is the hazard: down, at its
+    distance, with its rise or a depth it drops at least (at most the flight's 1.0 m)."""
     sim = generate.render_frame(2026, 225, "mixed")
     report = GeometricDetector().detect(sim.frame)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == 1
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.05)
-    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
-                                                         abs=0.015)
+    rise = sim.truth.stairs.riser_height_m
+    if report.stairs.riser_height_m is None:
+        assert rise <= report.extra["drop_at_least_m"] <= 5 * rise
+    else:
+        assert report.stairs.riser_height_m == pytest.approx(rise, abs=0.015)
 
 
 @pytest.mark.parametrize("index", [47, 128])
@@ -203,6 +206,22 @@ def test_first_tread_filling_the_view_with_the_floor_beside_it(index):
         sim.truth.stairs.first_step.distance_m, abs=0.05)
     assert report.camera_height_m == pytest.approx(sim.truth.camera_height_m, abs=0.03)
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
+
+
+@pytest.mark.parametrize("index", [75, 465])
+def test_weak_nosing_beyond_a_lone_drop_off_is_no_second_step(index):
+    """Benchmark frames (seed 2026) 2.1-2.3 m before a flight down of which only the floor's
+    drop-off is in view: a handful of points beyond it (a landing's far end) agree on a
+    second nosing half a metre on. The report is the drop-off alone, with no tread
+    depth made up from the false run."""
+    sim = generate.render_frame(2026, index, "mixed")
+    assert sim.truth.stairs.num_steps == 1
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "down"
+    assert report.stairs.num_steps == 1
+    assert report.stairs.tread_depth_m is None
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
 
 
 @pytest.mark.parametrize("closed_risers", [True, False])

@@ -43,8 +43,10 @@ floor is found):
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
-   nosing as in 5. Where no hypothesis makes a plausible flight, the first nosing (the
-   floor's drop-off, the surest) is judged alone as a single step. Descending flights are
+   nosing as in 5. A nosing beyond the first seen in fewer than ``min_extension_points``
+   points ends the hypothesis there (often a landing's far end or a turned flight), with
+   the whole flight as its fallback. Where no hypothesis makes a plausible flight, the
+   first nosing (the floor's drop-off, the surest) is judged alone as a single step. Descending flights are
    judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
    low camera only the risers show. Cut the non-flat points into height bands [k R,
@@ -267,8 +269,8 @@ class GeometricDetector:
         models.append(self._nosing_flight(raw, raw, all_pts, jumps, levels, floor, "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
-        outcomes = [self._report(m, m.get("camera_height_m", camera_height), frame)
-                    for m in models]
+        outcomes = [self._report_or_fallback(m, m.get("camera_height_m", camera_height),
+                                             frame) for m in models]
         nosings = [m for m in models if m["hypothesis"] == "nosings"]
         # Nosing points from the raw grid are exact but sparse, from the row-averaged one
         # found more often but pulled down on oblique nosings: the averaged ones only
@@ -280,7 +282,7 @@ class GeometricDetector:
             # Averaging along rows smears nosings that cross the view obliquely: averaged
             # points are trusted for flights within 45 deg of facing the camera.
             if averaged is not None and abs(_heading_deg(averaged["travel"])) <= 45.0:
-                outcomes.append(self._report(averaged, camera_height, frame))
+                outcomes.append(self._report_or_fallback(averaged, camera_height, frame))
                 nosings.append(averaged)
         lap("model")
         # Risers only where nothing else is plausible that they could beat (descending
@@ -299,7 +301,8 @@ class GeometricDetector:
             # The floor's drop-off is the surest nosing: where the nosings found beyond it
             # make no plausible flight, and nothing else does, it may be a step down alone.
             alone = [self._report(_first_edges(m, 1), camera_height, frame)
-                     for m in nosings if len(m["edges"]) >= 2]
+                     for m in nosings for m in (m, m.get("fallback"))
+                     if m is not None and len(m["edges"]) >= 2]
             reports = [r for r in alone if isinstance(r, StairReport)]
         if not reports:
             return none("no plausible flight: " + "; ".join(outcomes), camera_height)
@@ -603,46 +606,67 @@ class GeometricDetector:
                               int(keep.sum())))
         if not edges:
             return None
-        # Keep the regular part of the flight: plausible runs (flying pixels just behind a
-        # lone drop-off make a false second nosing), each within 35 % of the first, or a
-        # landing.
-        n, _ = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
-                               self.max_run_m, 0.35, self.max_landing_m)
-        edges, nosing_levels = edges[:n], nosing_levels[:n]
-        if len(edges) == 1:
-            # One nosing: its rise is the drop its jumps land on, where they agree on one
-            # within a step's range (landings far beyond scatter with noise and tilt);
-            # else the best-populated level a step below, where the points show one.
-            all_drops = floor_z - beyond_z[lab == 0][inliers[0]]
-            all_drops = all_drops[np.isfinite(all_drops)]
-            deep_drop = all_drops > self.max_rise_m
-            drop = all_drops[(all_drops >= self.min_rise_m) & ~deep_drop]
-            rise = _densest(drop, 0.03) if len(drop) >= self.min_edge_points else np.nan
-            near = np.abs(drop - rise) <= 0.03
-            below = [lev for lev in levels
-                     if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
-            # Flying pixels in the jump scatter between the floor and what lies beyond:
-            # a few of them can agree on a step-like drop by chance, so the step wins
-            # only where it holds at least half as many points as the deep drop.
-            if (np.isfinite(rise) and near.sum() >= self.min_edge_points
-                    and 2 * near.sum() >= deep_drop.sum()):
-                # Landings beyond are few and far: at least 1.5 cm of honest uncertainty.
-                nosing_levels.append(Level(floor_z - rise, max(0.015, _median_se(drop[near])[1]),
-                                           int(near.sum())))
-            elif deep_drop.sum() >= max(self.min_edge_points, len(drop)):
-                # Seen from afar, the rays over the edge miss the lower treads and land far
-                # below (the flight's foot, a wall): a drop-off deeper than a step, whose
-                # rise this frame cannot tell.
-                return {"hypothesis": hypothesis, "direction": "down", "travel": travel,
-                        "edges": edges, "levels": nosing_levels, "level_k": [0],
-                        "drop_at_least_m": float(np.percentile(all_drops[deep_drop], 10))}
-            elif below:
-                nosing_levels.append(max(below, key=lambda lev: lev.count))
-            else:
-                return None
-        return self._extend(all_pts, {
-            "hypothesis": hypothesis, "direction": "down", "travel": travel, "edges": edges,
-            "levels": nosing_levels, "level_k": list(range(len(nosing_levels)))})
+
+        def flight(edges: list[Edge], nosing_levels: list[Level]) -> dict | None:
+            # Keep the regular part of the flight: plausible runs (flying pixels just
+            # behind a lone drop-off make a false second nosing), each within 35 % of the
+            # first, or a landing.
+            n, _ = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
+                                   self.max_run_m, 0.35, self.max_landing_m)
+            edges, nosing_levels = edges[:n], nosing_levels[:n]
+            if len(edges) == 1:
+                # One nosing: its rise is the drop its jumps land on, where they agree on
+                # one within a step's range (landings far beyond scatter with noise and
+                # tilt); else the best-populated level a step below, where the points
+                # show one.
+                all_drops = floor_z - beyond_z[lab == 0][inliers[0]]
+                all_drops = all_drops[np.isfinite(all_drops)]
+                deep_drop = all_drops > self.max_rise_m
+                drop = all_drops[(all_drops >= self.min_rise_m) & ~deep_drop]
+                rise = _densest(drop, 0.03) if len(drop) >= self.min_edge_points else np.nan
+                near = np.abs(drop - rise) <= 0.03
+                below = [lev for lev in levels
+                         if self.min_rise_m <= floor_z - lev.height_m <= self.max_rise_m]
+                # Flying pixels in the jump scatter between the floor and what lies beyond:
+                # a few of them can agree on a step-like drop by chance, so the step wins
+                # only where it holds at least half as many points as the deep drop.
+                if (np.isfinite(rise) and near.sum() >= self.min_edge_points
+                        and 2 * near.sum() >= deep_drop.sum()):
+                    # Landings beyond are few and far: at least 1.5 cm of honest
+                    # uncertainty.
+                    nosing_levels = [*nosing_levels, Level(
+                        floor_z - rise, max(0.015, _median_se(drop[near])[1]),
+                        int(near.sum()))]
+                elif deep_drop.sum() >= max(self.min_edge_points, len(drop)):
+                    # Seen from afar, the rays over the edge miss the lower treads and land
+                    # far below (the flight's foot, a wall): a drop-off deeper than a step,
+                    # whose rise this frame cannot tell.
+                    return {"hypothesis": hypothesis, "direction": "down", "travel": travel,
+                            "edges": edges, "levels": nosing_levels, "level_k": [0],
+                            "drop_at_least_m": float(np.percentile(all_drops[deep_drop],
+                                                                   10))}
+                elif below:
+                    nosing_levels = [*nosing_levels, max(below, key=lambda lev: lev.count)]
+                else:
+                    return None
+            return self._extend(all_pts, {
+                "hypothesis": hypothesis, "direction": "down", "travel": travel,
+                "edges": edges, "levels": nosing_levels,
+                "level_k": list(range(len(nosing_levels)))})
+
+        # Nosings beyond the first seen in fewer points than the flight is followed by
+        # (_extend) are often something else (a landing's far end, a turned flight): the
+        # flight up to them is the hypothesis, the whole one its fallback where that
+        # makes no plausible report.
+        strong = next((i for i, e in enumerate(edges)
+                       if i > 0 and e.points < self.min_extension_points), len(edges))
+        whole = flight(edges, nosing_levels)
+        if strong == len(edges):
+            return whole
+        first = flight(edges[:strong], nosing_levels[:strong])
+        if first is None or whole is None:
+            return first or whole
+        return {**first, "fallback": whole}
 
     def _riser_flight(self, pts: np.ndarray, all_pts: np.ndarray, steep: np.ndarray,
                       floor: Level, fx: float) -> dict | None:
@@ -913,6 +937,14 @@ class GeometricDetector:
         if n == len(model["edges"]):
             return {**model, "landing": landing}
         return {**_first_edges(model, n), "landing": landing}
+
+    def _report_or_fallback(self, model: dict, camera_height: float, frame: Frame
+                            ) -> StairReport | str:
+        """The report of a hypothesis, or of its ``fallback`` where it makes none."""
+        report = self._report(model, camera_height, frame)
+        if isinstance(report, str) and "fallback" in model:
+            return self._report(model["fallback"], camera_height, frame)
+        return report
 
     def _report(self, model: dict, camera_height: float, frame: Frame) -> StairReport | str:
         """The SPEC report of a flight hypothesis, or why it is not a plausible flight."""
