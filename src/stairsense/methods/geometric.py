@@ -30,9 +30,10 @@ floor is found):
    edge (through open risers, the nearer start of the upper level does). The edge lines
    share one direction (Hough search and pooled principal axis), which gives the heading;
    riser points, where seen, fix each foot line; an edge too thin to see (or found on the
-   next edge's line) is placed from the others, in flights with at least ``min_seen_edges_to_fill`` edges seen; the flight is
-   followed past its last level one run at a time (:meth:`_extend`; ascending, also across
-   one landing, to the nearest riser band beyond it). Ascending, a level
+   next edge's line) is placed from the others, in flights with at least
+   ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one
+   run at a time (:meth:`_extend`; ascending, also across one landing, to the nearest
+   riser band beyond it). Ascending, a level
    must run straight into the next one up (a riser between): where the next level begins
    more than ``max_riser_advance_m`` farther on, a slope joins them (a ramp) and the
    flight ends there.
@@ -46,8 +47,8 @@ floor is found):
    nosing as in 5. A nosing beyond the first seen in fewer than ``min_extension_points``
    points ends the hypothesis there (often a landing's far end or a turned flight), with
    the whole flight as its fallback. Where no hypothesis makes a plausible flight, the
-   first nosing (the floor's drop-off, the surest) is judged alone as a single step. Descending flights are
-   judged by this hypothesis where it makes a plausible flight.
+   first nosing (the floor's drop-off, the surest) is judged alone as a single step.
+   Descending flights are judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
    low camera only the risers show. Cut the non-flat points into height bands [k R,
    (k + 1) R] above the floor; for the right R each band piles up at one distance, one
@@ -301,7 +302,7 @@ class GeometricDetector:
             # The floor's drop-off is the surest nosing: where the nosings found beyond it
             # make no plausible flight, and nothing else does, it may be a step down alone.
             alone = [self._report(_first_edges(m, 1), camera_height, frame)
-                     for m in nosings for m in (m, m.get("fallback"))
+                     for nosing in nosings for m in (nosing, nosing.get("fallback"))
                      if m is not None and len(m["edges"]) >= 2]
             reports = [r for r in alone if isinstance(r, StairReport)]
         if not reports:
@@ -787,9 +788,10 @@ class GeometricDetector:
     def _riser_chain(self, window: np.ndarray, bin_m: float, tol: float) -> list[int]:
         """The flight through height bands, from the floor up: for each band, the distance
         bin (``window``: (bands, bins) riser evidence, the points within a riser's width
-        of each bin less those of the band above, bins ``bin_m`` apart) with most points among those one plausible run beyond the band
-        before, and after the first run within 35 % (plus ``tol``) of it; until a band has
-        fewer than ``min_edge_points`` there. The strongest three starts in the floor's
+        of each bin less those of the band above, bins ``bin_m`` apart) with most points
+        among those one plausible run beyond the band before, and after the first run
+        within 35 % (plus ``tol``) of it; until a band has fewer than ``min_edge_points``
+        there. The strongest three starts in the floor's
         band and, for each, the strongest three second risers are tried (a wall or a post
         can outnumber the first riser or the second); the chain with most risers, then
         most points, wins. Returns its bins."""
