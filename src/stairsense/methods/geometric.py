@@ -402,16 +402,21 @@ class GeometricDetector:
         lower, within camera-height range, that runs into it in at least
         ``min_edge_points`` image columns (``counts``, level by level) is the real floor
         (repeated while one exists)."""
-        lo, hi = self.camera_height_range_m
         start = floor
         while True:
-            below = [j for j, lev in enumerate(levels)
-                     if self.min_rise_m <= levels[start].height_m - lev.height_m
-                     <= self.max_rise_m and lo <= -lev.height_m <= hi
-                     and counts[j, start] >= self.min_edge_points]
+            below = [j for j in self._floors_a_step_below(levels, start)
+                     if counts[j, start] >= self.min_edge_points]
             if not below:
                 return start
             start = max(below, key=lambda j: counts[j, start])
+
+    def _floors_a_step_below(self, levels: list[Level], start: int) -> list[int]:
+        """Indices of the levels one step-like rise below level ``start`` that are within
+        camera-height range: the floors the camera may stand on if ``start`` is a tread."""
+        lo, hi = self.camera_height_range_m
+        return [j for j, lev in enumerate(levels)
+                if self.min_rise_m <= levels[start].height_m - lev.height_m <= self.max_rise_m
+                and lo <= -lev.height_m <= hi]
 
     def _from_floor_around(self, model: dict, levels: list[Level], counts: np.ndarray,
                            start: int) -> dict | None:
@@ -423,11 +428,8 @@ class GeometricDetector:
         flight gets one more edge, unseen, one run before its first (a second hypothesis:
         the report's fit judges whether the rises stay regular). None without such a
         level or without two edges to give the run."""
-        lo, hi = self.camera_height_range_m
-        around = [j for j, lev in enumerate(levels)
-                  if self.min_rise_m <= levels[start].height_m - lev.height_m
-                  <= self.max_rise_m and lo <= -lev.height_m <= hi
-                  and lev.count > 0.2 * levels[start].count
+        around = [j for j in self._floors_a_step_below(levels, start)
+                  if levels[j].count > 0.2 * levels[start].count
                   and counts[start, j] >= self.min_edge_points]
         edges: list[Edge] = model["edges"]
         runs = np.diff([e.distance_m for e in edges])
@@ -791,10 +793,10 @@ class GeometricDetector:
         of each bin less those of the band above, bins ``bin_m`` apart) with most points
         among those one plausible run beyond the band before, and after the first run
         within 35 % (plus ``tol``) of it; until a band has fewer than ``min_edge_points``
-        there. The strongest three starts in the floor's
-        band and, for each, the strongest three second risers are tried (a wall or a post
-        can outnumber the first riser or the second); the chain with most risers, then
-        most points, wins. Returns its bins."""
+        there. The strongest three starts in the floor's band and, for each, the strongest
+        three second risers are tried (a wall or a post can outnumber the first riser or
+        the second); the chain with most risers, then most points, wins. Returns its
+        bins."""
         def peaks(row: np.ndarray, offset: int = 0) -> np.ndarray:
             """The strongest three local maxima of ``row`` with enough points, as bins."""
             padded = np.concatenate(([0], row, [0]))
@@ -860,6 +862,11 @@ class GeometricDetector:
         order = np.argsort(s)
         s, t, z = s[order], t[order], z[order]
         level = heights[0] + (rise if up else -rise) * len(edges)
+
+        def in_riser_band(zs: np.ndarray) -> np.ndarray:
+            """Heights within the middle of the next riser above the current ``level``."""
+            return (zs > level + 0.2 * rise) & (zs < level + 0.8 * rise)
+
         if len(edges) >= 2:
             # A landing (a longer run) is not a tread.
             runs = np.diff([e.distance_m for e in edges])
@@ -874,8 +881,7 @@ class GeometricDetector:
             # points, within building norms; far flights often show a single level.
             last = edges[0].distance_m
             runs = np.arange(self.min_run_m + 0.05, self.max_run_m - 0.1 + 1e-9, 0.01)
-            riser = (z > level + 0.2 * rise) & (z < level + 0.8 * rise)
-            sr = s[riser]
+            sr = s[in_riser_band(z)]
             counts = [np.count_nonzero(np.abs(sr - (last + r)) < 0.15 * r) for r in runs]
             if max(counts) < self.min_extension_points:
                 return model
@@ -891,7 +897,7 @@ class GeometricDetector:
             i, j = np.searchsorted(s, [lo, hi])
             sb, tb, zb = s[i:j], t[i:j], z[i:j]
             if up:
-                box = (zb > level + 0.2 * rise) & (zb < level + 0.8 * rise)
+                box = in_riser_band(zb)
                 # A riser ends one rise up; a wall or a door at that distance goes on.
                 above = (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
                 if above.sum() > 0.3 * box.sum():
@@ -916,7 +922,7 @@ class GeometricDetector:
                 # A landing (longer than any tread): the flight goes on at the nearest
                 # riser band within max_landing_m (kept only if a regular run follows).
                 i, j = np.searchsorted(s, [last + self.max_run_m, last + self.max_landing_m])
-                riser = s[i:j][(z[i:j] > level + 0.2 * rise) & (z[i:j] < level + 0.8 * rise)]
+                riser = s[i:j][in_riser_band(z[i:j])]
                 ends = np.searchsorted(riser, riser + 0.3 * run) - np.arange(len(riser))
                 start = np.flatnonzero(ends >= self.min_extension_points)
                 if len(start):
