@@ -484,3 +484,15 @@ def test_camera_looking_straight_down_is_none_not_a_crash():
     depth = np.full(CAM.shape, 1.2, np.float32)
     report = GeometricDetector().detect(Frame(depth_m=depth, intrinsics=CAM, gravity=gravity))
     assert report.label == "none" and "straight up or down" in report.extra["reason"]
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 50, 1001])
+def test_quantiles_match_numpy_percentile(n):
+    """The partial-sort quantiles the detector uses interpolate as ``np.percentile``."""
+    from stairsense.methods.geometric import _quantiles
+
+    x = np.random.default_rng(n).normal(size=n)
+    fractions = (0.0, 0.02, 0.5, 0.95, 0.98, 1.0)
+    assert _quantiles(x, fractions) == pytest.approx(
+        np.percentile(x, [100 * f for f in fractions]), abs=1e-12)
+    assert np.isnan(_quantiles(np.zeros(0), (0.5,))[0])

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from stairsense.geometry.frames import gravity_from_rotation, rotation_from_pitch_roll
-from stairsense.geometry.gravity import estimate_up
+from stairsense.geometry.gravity import estimate_up, grid_up
+from stairsense.geometry.organized import grid_points, grid_steps, smooth_along_rows
 from stairsense.methods.geometric import GeometricDetector
 from stairsense.sim import generate
 
@@ -68,3 +69,17 @@ def test_flight_up_from_a_camera_pitched_up_without_an_imu(index):
     assert report.extra["gravity"] == "estimated"
     assert report.label == sim.truth.label == "up"
     assert report.camera_height_m == pytest.approx(sim.truth.camera_height_m, abs=0.05)
+
+
+def test_grid_already_smoothed_gives_the_same_up():
+    """The detector smooths the grid once for gravity and surfaces: a grid passed already
+    row-smoothed (``smooth_px=1``) gives the up that smoothing inside gives, within 0.01
+    deg, and that up is the true one within 2 deg."""
+    sim = generate.render_frame(2026, 406, "mixed")
+    frame = sim.frame
+    grid = grid_points(frame.depth_m, frame.intrinsics,
+                       *grid_steps(frame.depth_m.shape, 240, 212))
+    inside = grid_up(grid, 5)
+    outside = grid_up(smooth_along_rows(grid, 5), 1)
+    assert _angle_deg(inside, outside) < 0.01
+    assert _angle_deg(outside, -np.asarray(frame.gravity)) < 2.0

@@ -74,8 +74,9 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
 def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     """The up direction (unit, camera frame) of an organized (h, w, 3) point grid by
     :func:`estimate_up` over its normals (rows smoothed over ``smooth_px`` points first,
-    every other normal voting); None when no plausible floor is seen."""
-    normals = grid_normals(smooth_along_rows(grid, smooth_px), 2)
+    1 for a grid already smoothed; every other normal voting); None when no plausible
+    floor is seen."""
+    normals = grid_normals(smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid, 2)
     return estimate_up(normals[::2, ::2].reshape(-1, 3))[0]
 
 

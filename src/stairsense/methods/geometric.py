@@ -212,7 +212,10 @@ class GeometricDetector:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")
         lap("points")
 
-        up, gravity_source = frame_up(frame.gravity, cam, self.smooth_px)
+        # Row averaging commutes with the rotation to the floor frame: done once, it serves
+        # the gravity estimate and the surfaces.
+        cam_smooth = smooth_along_rows(cam, self.smooth_px)
+        up, gravity_source = frame_up(frame.gravity, cam_smooth, smooth_px=1)
         if up is None:
             return none("no surface that could be the floor (gravity not found)")
         if abs(up[2]) > np.cos(np.radians(2.0)) * np.linalg.norm(up):
@@ -220,7 +223,7 @@ class GeometricDetector:
                         "axis (the optical axis on the floor) is undefined")
         rotation = floor_from_camera_rotation(-up)
         raw = cam @ rotation.T.astype(np.float32)
-        pts = smooth_along_rows(raw, self.smooth_px)
+        pts = cam_smooth @ rotation.T.astype(np.float32)
         diff = row_differences(pts, 1)
         d_xy = _norm_xy(diff)
         d_z = np.abs(diff[..., 2])
@@ -485,7 +488,7 @@ class GeometricDetector:
                 # advance in between); a ramp rises over a long run.
                 direct = advance[pairs[sel, 3] == b] if kb == ka + 1 else advance[:0]
                 if (len(direct) >= self.min_edge_points
-                        and np.median(direct) > self.max_riser_advance_m):
+                        and _quantiles(direct, (0.5,))[0] > self.max_riser_advance_m):
                     break
                 nearer = advance < -0.05
                 xy[nearer] = start[nearer]
@@ -742,7 +745,7 @@ class GeometricDetector:
                      & (dz > (k + 0.5) * rise) & (dz < (k + 1.3) * rise)]
             if len(top) < self.min_edge_points:
                 break
-            height = float(np.percentile(top, 95))
+            height = _quantiles(top, (0.95,))[0]
             if abs(height - (levels[-1].height_m - floor.height_m) - rise) > 0.35 * rise:
                 break
             levels.append(Level(floor.height_m + height,
@@ -908,7 +911,7 @@ class GeometricDetector:
             if count < self.min_extension_points:
                 return None
             median, se = _median_se(sb[box])
-            found = median if up else float(np.percentile(sb[box], 95))
+            found = median if up else _quantiles(sb[box], (0.95,))[0]
             lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
                 return None
@@ -1494,16 +1497,30 @@ def _heading_deg(travel: np.ndarray) -> float:
         else heading
 
 
+def _quantiles(x: np.ndarray, fractions: tuple[float, ...]) -> list[float]:
+    """Quantiles of the (N,) values ``x`` at ``fractions`` (0-1), linearly interpolated as
+    ``np.percentile`` does, by partial sorting (several times faster on the short arrays
+    of edges and levels, where ``np.percentile``'s overhead dominates)."""
+    if not len(x):
+        return [float("nan")] * len(fractions)
+    positions = [f * (len(x) - 1) for f in fractions]
+    below = [int(pos) for pos in positions]
+    above = [min(i + 1, len(x) - 1) for i in below]
+    part = np.partition(x, sorted(set(below + above)))
+    return [float(part[i] + (pos - i) * (part[j] - part[i]))
+            for pos, i, j in zip(positions, below, above)]
+
+
 def _median_se(x: np.ndarray) -> tuple[float, float]:
     """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
     sensor noise correlated along image rows)."""
-    return float(np.median(x)), 1.25 * float(np.std(x)) / np.sqrt(len(x))
+    return _quantiles(x, (0.5,))[0], 1.25 * float(np.std(x)) / np.sqrt(len(x))
 
 
 def _lateral_range(t: np.ndarray) -> tuple[float, float]:
     """The lateral extent (m) of an edge's points ``t``: 2nd to 98th percentile."""
-    lo, hi = np.percentile(t, [2, 98])
-    return float(lo), float(hi)
+    lo, hi = _quantiles(t, (0.02, 0.98))
+    return lo, hi
 
 
 def _slope(x: np.ndarray, y: np.ndarray, y_se: np.ndarray, shift_after: int | None = None
