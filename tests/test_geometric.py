@@ -162,6 +162,20 @@ def test_ascending_flight_is_followed_across_its_landing(index):
                                                         abs=0.02)
 
 
+@pytest.mark.parametrize("index, at_least", [(53, 6), (94, 9)])
+def test_far_flight_is_followed_where_range_noise_spreads_the_next_riser(index, at_least):
+    """Benchmark frames (seed 2026), flights up 3.8-4.6 m away (6 and 11 steps seen): range
+    noise spreads each riser's points into the band above it within the search window;
+    those are the next riser's, one run on, not a wall's at this one's distance, so the
+    flight is followed on (2 and 5 steps before)."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert at_least <= report.stairs.num_steps <= sim.truth.stairs.num_steps
+    assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
+                                                        abs=0.02)
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond

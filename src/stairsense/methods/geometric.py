@@ -899,18 +899,19 @@ class GeometricDetector:
                       else (last + 0.02, predicted + 0.6 * run))
             i, j = np.searchsorted(s, [lo, hi])
             sb, tb, zb = s[i:j], t[i:j], z[i:j]
-            if up:
-                box = in_riser_band(zb)
-                # A riser ends one rise up; a wall or a door at that distance goes on.
-                above = (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
-                if above.sum() > 0.3 * box.sum():
-                    return None
-            else:
-                box = np.abs(zb - level) < max(0.03, 0.25 * rise)
+            box = in_riser_band(zb) if up else np.abs(zb - level) < max(0.03, 0.25 * rise)
             count = int(box.sum())
             if count < self.min_extension_points:
                 return None
             median, se = _median_se(sb[box])
+            if up:
+                # A riser ends one rise up; a wall or a door at its distance goes on (the
+                # next riser, one run on, stays out: far off, range noise spreads it into
+                # the search window).
+                near = np.abs(sb - median) < 0.25 * run
+                above = near & (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
+                if above.sum() > 0.3 * count:
+                    return None
             found = median if up else _quantiles(sb[box], (0.95,))[0]
             lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
