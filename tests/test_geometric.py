@@ -176,6 +176,39 @@ def test_far_flight_is_followed_where_range_noise_spreads_the_next_riser(index, 
                                                         abs=0.02)
 
 
+@pytest.mark.parametrize("index, first_leg", [(70, 6), (349, 4), (317, 2)])
+def test_second_leg_of_an_l_shaped_flight_is_counted(index, first_leg, validator):
+    """Benchmark frames (seed 2026) of L-shaped flights, down (0.5-1 m away) and up (2.3 m),
+    whose second leg turns by 90 deg at a landing: its nosings run away from the camera
+    and are found along the image rows; they count as steps, each at its own distance
+    (the truth's, within 6 cm), and the leg's heading is reported."""
+    sim = generate.render_frame(2026, index, "mixed")
+    truth = sim.truth.stairs
+    report = GeometricDetector().detect(sim.frame)
+    validator.validate(report.to_dict())
+    assert report.label == sim.truth.label
+    turned = [e for e in sim.truth.extra["truth"]["edges"] if e["visible"]][first_leg:]
+    leg = report.extra["turned_leg"]
+    assert leg["heading_deg"] == pytest.approx(
+        (turned[0]["heading_deg"] + 90.0) % 180.0 - 90.0, abs=6.0)
+    assert report.stairs.steps[first_leg].edge_distance_m == pytest.approx(
+        turned[0]["edge_distance_m"], abs=0.06)
+    # Down, the whole second leg in view; up, its treads above eye height show risers
+    # only, and the leg is followed by them as far as they are resolved.
+    assert truth.num_steps - 2 * (sim.truth.label == "up") <= report.stairs.num_steps
+    assert report.stairs.num_steps <= truth.num_steps
+
+
+def test_straight_flight_in_noise_has_no_turned_leg():
+    """Benchmark frame 292 (seed 2026) with twice the sensor noise: a straight flight down
+    whose far treads' noise lined up across it at 57 deg; no second leg is made of it."""
+    sim = generate.render_frame(2026, 292, "mixed", sensor="d435-noisy")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "down"
+    assert "turned_leg" not in report.extra
+    assert report.stairs.num_steps <= sim.truth.stairs.num_steps
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond

@@ -54,7 +54,18 @@ floor is found):
    (k + 1) R] above the floor; for the right R each band piles up at one distance, one
    run further per band (:meth:`_riser_flight`; a wall fills the band above as well, a
    riser does not); at least three risers, then followed as in 5.
-8. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
+8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
+   90 deg: its edges run away from the camera, along the image columns, where column
+   walks cross none. Walking along the image rows instead: descending, its nosings are
+   drops by a rise onto something farther (:func:`_sideways_drops`, from flat points:
+   posts drop at every height), one rise after another below the first leg's last
+   (:meth:`_turned_leg_down`); ascending, its treads are levels one rise after another
+   above the landing, each running into the next (:meth:`_turned_leg_up`). Their edges,
+   beyond the first leg's last, must be parallel lines crossing it at 70-110 deg at
+   regular runs, at least two, then followed on like the first leg. They count as steps
+   (``extra["turned_leg"]``: how many, and the leg's heading); the flight's model stays
+   the first leg's.
+9. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    A landing (one run longer than ``max_run_m``, up to ``max_landing_m``, with regular
    runs before and after it) is one more unknown offset of the edges after it, not a
@@ -87,6 +98,7 @@ Frames the method cannot use (too few valid points, no floor, no plausible fligh
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, replace
 
@@ -108,6 +120,7 @@ from stairsense.methods.base import StageClock, none_report
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
 LEVEL_BIN_M = 0.01
+SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 
 
 @dataclass
@@ -263,14 +276,17 @@ class GeometricDetector:
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
                 model = self._flight(pts, all_pts, diff, transitions, vertical, levels,
-                                     chain, direction)
+                                     level_of, chain, direction)
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
                 models.append(model)
                 if model is not None and direction == "up":
                     models.append(self._from_floor_around(model, levels, counts, start))
         jumps = _occluding_jumps(pts, horizontal)  # the tilt fit changed heights only
-        models.append(self._nosing_flight(raw, raw, all_pts, jumps, levels, floor, "nosings"))
+        # Drops along image rows, for turned second legs: computed once, where needed.
+        sideways = functools.cache(lambda: _sideways_drops(raw, flat))
+        models.append(self._nosing_flight(raw, raw, sideways, all_pts, jumps, levels, floor,
+                                          "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
         outcomes = [self._report_or_fallback(m, m.get("camera_height_m", camera_height),
@@ -281,7 +297,7 @@ class GeometricDetector:
         # where the raw ones make no plausible flight.
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
-            averaged = self._nosing_flight(raw, pts, all_pts, jumps, levels, floor,
+            averaged = self._nosing_flight(raw, pts, sideways, all_pts, jumps, levels, floor,
                                            "nosings-averaged")
             # Averaging along rows smears nosings that cross the view obliquely: averaged
             # points are trusted for flights within 45 deg of facing the camera.
@@ -331,7 +347,8 @@ class GeometricDetector:
             # (a gallery's edge beyond the stairwell) is not the first step.
             report = min(nearer, key=lambda r: r.stairs.first_step.distance_m)
         longer = [r for r in reports if _same_flight(r.stairs, report.stairs)
-                  and r.stairs.num_steps > report.stairs.num_steps]
+                  and r.stairs.num_steps > report.stairs.num_steps
+                  and "turned_leg" not in r.extra and "turned_leg" not in report.extra]
         if longer:
             # Another hypothesis followed the same flight farther: its further edges count.
             report = _lengthened(report, max(longer, key=lambda r: r.stairs.num_steps))
@@ -460,7 +477,8 @@ class GeometricDetector:
                               self.max_rise_m, lambda i, j: counts[i, j],
                               self.min_edge_points)
 
-    def _flight(self, pts, all_pts, diff, pairs, vertical, levels, chain, direction):
+    def _flight(self, pts, all_pts, diff, pairs, vertical, levels, level_of, chain,
+                direction):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
         transitions), their shared direction and distances; an edge hidden by a missing
         level is filled in one run on; None without a well-supported edge. ``pts`` is the
@@ -562,10 +580,14 @@ class GeometricDetector:
         model = {"hypothesis": "levels", "direction": direction, "travel": travel,
                  "edges": edges, "levels": [levels[j] for j, _ in kept],
                  "level_k": [k for _, k in kept]}
-        return self._extend(all_pts, model)
+        model = self._extend(all_pts, model)
+        if direction == "up":
+            return self._turned_leg_up(model, all_pts, pts, level_of, levels)
+        return model
 
-    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, all_pts: np.ndarray, jumps,
-                       levels: list[Level], floor: int, hypothesis: str) -> dict | None:
+    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, all_pts: np.ndarray,
+                       jumps, levels: list[Level], floor: int, hypothesis: str
+                       ) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
         occluding edge (``jumps``, from :func:`_occluding_jumps`). Their near sides pile up
@@ -573,7 +595,9 @@ class GeometricDetector:
         come from ``grid``: the unsmoothed ``raw`` one gives exact positions, the
         row-averaged one more of them (averaging along a row that crosses an oblique nosing
         pulls its points down and away); what the jumps land on always comes from ``raw``
-        (averaged, the landing mixes with the floor beside it)."""
+        (averaged, the landing mixes with the floor beside it). ``sideways``: a callable
+        giving the frame's drops along image rows, for a turned second leg
+        (:meth:`_turned_leg_down`)."""
         floor_z = levels[floor].height_m
         rows, cols = jumps
         p = grid[rows + 2, cols].astype(float)  # the near sides: they find the lines
@@ -655,10 +679,10 @@ class GeometricDetector:
                     nosing_levels = [*nosing_levels, max(below, key=lambda lev: lev.count)]
                 else:
                     return None
-            return self._extend(all_pts, {
+            return self._turned_leg_down(self._extend(all_pts, {
                 "hypothesis": hypothesis, "direction": "down", "travel": travel,
                 "edges": edges, "levels": nosing_levels,
-                "level_k": list(range(len(nosing_levels)))})
+                "level_k": list(range(len(nosing_levels)))}), all_pts, sideways, floor_z)
 
         # Nosings beyond the first seen in fewer points than the flight is followed by
         # (_extend) are often something else (a landing's far end, a turned flight): the
@@ -832,6 +856,126 @@ class GeometricDetector:
                 if len(chain) > len(best) or (len(chain) == len(best) and count > best_count):
                     best, best_count = chain, count
         return best
+
+    def _turned_leg(self, model: dict, all_pts: np.ndarray, groups: list[np.ndarray],
+                    first: int) -> dict:
+        """A flight's second leg, turned about a landing (L-shaped flights), from the
+        (M, 2) floor-frame points of each of its candidate edges in order (the first one
+        step number ``first`` past the floor) beyond the first leg's last edge: the edges
+        are parallel lines crossing the first leg's at 70-110 deg, each seen in ``min_extension_points`` along 0.1 m, at
+        regular runs; at least two, else ``model`` unchanged; then followed on over
+        ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction, its
+        edges (distances along it) and ``first``."""
+        # The landing lies beyond the first leg's last edge: so does the second leg.
+        last = model["edges"][-1].distance_m - 0.1
+        groups = [g[g @ model["travel"] > last] for g in groups]
+        few = [len(g) < self.min_extension_points for g in groups]
+        groups = groups[:few.index(True)] if any(few) else groups
+        if len(groups) < 2:
+            return model
+        heading = _heading_deg(model["travel"])
+        lines = _edge_lines(groups, angles_deg=(heading + 70.0, heading + 110.0))
+        if lines is None:
+            return model
+        travel, inliers = lines
+        side = np.array([-travel[1], travel[0]])
+        edges = []
+        for group, keep in zip(groups, inliers):
+            if keep.sum() < self.min_extension_points:
+                break
+            lateral = _lateral_range(group[keep] @ side)
+            if lateral[1] - lateral[0] < 0.1:
+                break
+            edges.append(Edge(*_median_se(group[keep] @ travel), lateral, int(keep.sum())))
+        if len(edges) >= 2 and edges[1].distance_m < edges[0].distance_m:
+            travel = -travel  # the leg goes on away from its first edge
+            edges = [replace(e, distance_m=-e.distance_m,
+                             lateral_m=(-e.lateral_m[1], -e.lateral_m[0])) for e in edges]
+        n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
+                               0.35)
+        if n < 2:
+            return model
+        # Followed on like the first leg (_extend): its levels as if it began at the floor
+        # of step ``first`` (ascending: the tread before it; descending: the level the
+        # first nosing lies on).
+        rise = _model_rise(model)
+        up = model["direction"] == "up"
+        start = model["levels"][0].height_m + (first - 1 if up else -first) * rise
+        leg = self._extend(all_pts, {
+            "direction": model["direction"], "travel": travel, "edges": edges[:n],
+            "levels": [replace(model["levels"][0], height_m=start),
+                       replace(model["levels"][0], height_m=start + (n if up else -n) * rise)],
+            "level_k": [0, n]})
+        return {**model, "turned": {"travel": travel, "edges": leg["edges"], "first": first}}
+
+    def _turned_leg_down(self, model: dict, all_pts: np.ndarray, sideways,
+                         floor_z: float) -> dict:
+        """:meth:`_turned_leg` of a descending flight: the second leg's nosings run away
+        from the camera, along the image columns, and show as drops along the image rows
+        (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Nosing k is the drops
+        from within max(2 cm, 15 % of R) of k R below the floor (``floor_z``, relative to
+        the camera), from the first leg's landing on (one unseen nosing allowed before the
+        first)."""
+        rise = _model_rise(model)
+        if rise is None:
+            return model
+        near = sideways()
+        depth = floor_z - near[:, 2]
+        tol = max(0.02, 0.15 * rise)
+        first = len(model["edges"])
+        groups, teeth = [], []
+        for k in range(first, first + 24):
+            group = np.abs(depth - k * rise) <= tol
+            if group.sum() >= self.min_extension_points:
+                groups.append(near[group, :2])
+                teeth.append(k)
+            elif groups or k > first:
+                break
+        if len(groups) < 2:
+            return model
+        return self._turned_leg(model, all_pts, groups, teeth[0])
+
+    def _turned_leg_up(self, model: dict, all_pts: np.ndarray, pts: np.ndarray,
+                       level_of: np.ndarray, levels: list[Level]) -> dict:
+        """:meth:`_turned_leg` of an ascending flight: the second leg's treads are strips
+        along the image columns, so its edges show where one level runs into the next one
+        up walking along the image rows (either way; ``level_of``: the (h, w) level index
+        of the grid ``pts``, -1 for none). The treads are the levels each within
+        max(2.5 cm, 15 % of R) of one rise above the one before, from the first leg's
+        landing on; edge k + 1 is the end of tread k where tread k + 1 begins."""
+        rise = _model_rise(model)
+        if rise is None:
+            return model
+        base = model["levels"][0].height_m
+        tol = max(0.025, 0.15 * rise)
+        heights = np.array([lev.height_m for lev in levels])
+        first = len(model["edges"])
+        tread = []  # level index of each tread from the landing (k = first) up
+        expected = base + first * rise
+        for _ in range(24):
+            near = np.flatnonzero(np.abs(heights - expected) <= tol)
+            if not len(near):
+                break
+            tread.append(int(near[np.argmax([levels[j].count for j in near])]))
+            expected = heights[tread[-1]] + rise  # one rise above the last (no drift)
+        if len(tread) < 3:
+            return model
+        rows = [_column_transitions(grid.T) for grid in (level_of, level_of[:, ::-1])]
+        w = level_of.shape[1]
+        groups = []
+        for a, b in itertools.pairwise(tread):
+            xy = []
+            for flip, pairs in enumerate(rows):
+                sel = (pairs[:, 2] == a) & (pairs[:, 3] == b)
+                cols = pairs[sel, 0] if not flip else w - 1 - pairs[sel, 0]
+                xy.append(pts[pairs[sel, 1], cols, :2].astype(float))
+            group = np.concatenate(xy)
+            if len(group) < self.min_extension_points:
+                break
+            groups.append(group)
+        if len(groups) < 2:
+            return model
+        return self._turned_leg(model, all_pts, groups, first + 1)
 
     def _extend(self, all_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
@@ -1026,9 +1170,23 @@ class GeometricDetector:
                 steps=steps)
             confidence = self._calibrated(_evidence(n, rise, run, edges))
             edge_z = [sign * i * rise for i in range(n)]
-        side = np.array([-travel[1], travel[0]])
-        edge_lines = [[[float(c) for c in (e.distance_m * travel + lat * side)] + [z]
-                       for lat in e.lateral_m] for e, z in zip(edges, edge_z)]
+        edge_lines = _edge_segments(travel, edges, edge_z)
+        turned = model.get("turned")
+        if turned is not None and drop is None:
+            # The second leg of an L-shaped flight: its steps count and are listed, the
+            # flight's model (rise, run, first step) stays the first leg's.
+            legs = turned["edges"]
+            runs2 = np.diff([e.distance_m for e in legs])
+            stairs.steps.extend(
+                Step(index=n + i + 1, rise_m=sign * float(rise),
+                     run_m=float(runs2[i]) if i < len(runs2) else None,
+                     edge_distance_m=abs(float(e.distance_m))) for i, e in enumerate(legs))
+            stairs.num_steps = len(stairs.steps)
+            edge_lines += _edge_segments(turned["travel"], legs,
+                                         [sign * (turned["first"] + i) * rise
+                                          for i in range(len(legs))])
+            extra["turned_leg"] = {"steps": len(legs), "heading_deg": round(
+                _heading_deg(turned["travel"]), 1)}
         extra["edges_floor_m"] = _rounded(edge_lines)
         return StairReport(label=direction, method=self.name, stairs=stairs,
                            confidence=confidence, source=frame.source or None,
@@ -1255,6 +1413,25 @@ def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray) -> tuple[np.ndarra
         jump = ((far - near > np.maximum(0.06, 0.1 * near))
                 & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
     return np.nonzero(jump)
+
+
+def _sideways_drops(grid: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    """(N, 3) near sides of the drops onto something at least SIDEWAYS_DROP_M lower and
+    farther, walking along the image rows of the (h, w, 3) floor-frame grid both ways, two
+    columns apart (a flying pixel between does not split a drop): the occluding edges that
+    run along the image columns, away from the camera. Over such an edge the range grows
+    little (the ray goes on along it), the height drops by a rise. The near side must be
+    ``flat`` ((h, w) bool): posts and balusters make such drops at every height."""
+    horizontal = _norm_xy(grid)
+    z = grid[..., 2]
+    found = []
+    for near, far, offset in ((np.s_[:, :-2], np.s_[:, 2:], 0), (np.s_[:, 2:], np.s_[:, :-2], 2)):
+        with np.errstate(invalid="ignore"):
+            jump = ((horizontal[far] > horizontal[near] + 0.02)
+                    & (z[far] < z[near] - SIDEWAYS_DROP_M) & flat[near])
+        rows, cols = np.nonzero(jump)
+        found.append(grid[rows, cols + offset])
+    return np.concatenate(found).astype(float)
 
 
 def _edge_before_jump(grid: np.ndarray, rows: np.ndarray, cols: np.ndarray,
@@ -1489,6 +1666,22 @@ def _lengthened(report: StairReport, longer: StairReport) -> StairReport:
              + longer.extra["edges_floor_m"][n:], "steps_from": longer.extra["hypothesis"]}
     return replace(report, stairs=replace(stairs, num_steps=len(steps), steps=steps),
                    extra=extra)
+
+
+def _edge_segments(travel: np.ndarray, edges: list[Edge], heights_m: list[float]) -> list:
+    """Floor-frame end points ``[[x, y, z], [x, y, z]]`` of each edge's seen extent, at the
+    given heights (relative to the floor)."""
+    side = np.array([-travel[1], travel[0]])
+    return [[[float(c) for c in (e.distance_m * travel + lat * side)] + [z]
+             for lat in e.lateral_m] for e, z in zip(edges, heights_m)]
+
+
+def _model_rise(model: dict) -> float | None:
+    """The rise (m) of a flight hypothesis from its levels, None where unknown (one level,
+    or a drop-off of unknown depth)."""
+    if model.get("drop_at_least_m") is not None or model["level_k"][-1] == 0:
+        return None
+    return abs(model["levels"][-1].height_m - model["levels"][0].height_m) / model["level_k"][-1]
 
 
 def _heading_deg(travel: np.ndarray) -> float:
