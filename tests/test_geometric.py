@@ -543,3 +543,20 @@ def test_quantiles_match_numpy_percentile(n):
     assert _quantiles(x, fractions) == pytest.approx(
         np.percentile(x, [100 * f for f in fractions]), abs=1e-12)
     assert np.isnan(_quantiles(np.zeros(0), (0.5,))[0])
+
+
+def test_best_comb_finds_the_regular_edges_among_clutter():
+    """Groups of points along a direction: edge j at 1.2 - 0.3 j (a comb going down) in
+    each, plus clutter spread over 3 m; the comb is found with its sign, and a comb of a
+    wrong run fills fewer groups."""
+    from stairsense.methods.geometric import _best_comb
+
+    rng = np.random.default_rng(3)
+    groups = [np.concatenate([1.2 - 0.3 * j + rng.normal(0.0, 0.01, 20),
+                              rng.uniform(-1.5, 1.5, 15)]) for j in range(4)]
+    s0, run = _best_comb(groups, [0.3], 0.04, 8)
+    assert s0 == pytest.approx(1.2, abs=0.02)
+    assert run == pytest.approx(-0.3)
+    s0, run = _best_comb(groups, list(np.arange(0.15, 0.56, 0.02)), 0.04, 8)
+    assert s0 == pytest.approx(1.2, abs=0.02) and run == pytest.approx(-0.3, abs=0.011)
+    assert _best_comb([rng.uniform(0, 3, 5)], [0.3], 0.04, 8) is None

@@ -61,8 +61,9 @@ floor is found):
    posts drop at every height), one rise after another below the first leg's last
    (:meth:`_turned_leg_down`); ascending, its treads are levels one rise after another
    above the landing, each running into the next (:meth:`_turned_leg_up`). Their edges,
-   beyond the first leg's last, must be parallel lines crossing it at 70-110 deg at
-   regular runs, at least two, then followed on like the first leg. They count as steps
+   beyond the first leg's last, must be parallel lines crossing it at 70-110 deg, one
+   run apart (the first leg's, where it has one: :func:`_best_comb`), each a line rather
+   than a surface full of drops, at least two, then followed on like the first leg. They count as steps
    (``extra["turned_leg"]``: how many, and the leg's heading); the flight's model stays
    the first leg's.
 9. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
@@ -862,10 +863,12 @@ class GeometricDetector:
         """A flight's second leg, turned about a landing (L-shaped flights), from the
         (M, 2) floor-frame points of each of its candidate edges in order (the first one
         step number ``first`` past the floor) beyond the first leg's last edge: the edges
-        are parallel lines crossing the first leg's at 70-110 deg, each seen in ``min_extension_points`` along 0.1 m, at
-        regular runs; at least two, else ``model`` unchanged; then followed on over
-        ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction, its
-        edges (distances along it) and ``first``."""
+        are parallel lines crossing the first leg's at 70-110 deg (direction from the
+        first three), one run apart (:func:`_best_comb`), each seen in
+        ``min_extension_points`` along 0.1 m and twice as many as half a run to either
+        side; at least two at regular runs, else ``model`` unchanged; then followed on
+        over ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction,
+        its edges (distances along it) and ``first``."""
         # The landing lies beyond the first leg's last edge: so does the second leg.
         last = model["edges"][-1].distance_m - 0.1
         groups = [g[g @ model["travel"] > last] for g in groups]
@@ -874,23 +877,43 @@ class GeometricDetector:
         if len(groups) < 2:
             return model
         heading = _heading_deg(model["travel"])
-        lines = _edge_lines(groups, angles_deg=(heading + 70.0, heading + 110.0))
+        # The direction from the first three (beyond the leg, the floor at its foot makes
+        # many more drops and would outvote it); each edge its densest line along it.
+        lines = _edge_lines(groups[:3], angles_deg=(heading + 70.0, heading + 110.0))
         if lines is None:
             return model
-        travel, inliers = lines
+        travel = lines[0]
+        # One edge per group, one run apart: the comb of teeth s0 + j T (j: the group) that
+        # the most groups, from the first, fill; T the first leg's run where it has one
+        # (one staircase), else any plausible run.
+        runs = np.diff([e.distance_m for e in model["edges"]])
+        runs = runs[(runs >= self.min_run_m) & (runs <= self.max_run_m)]
+        candidates = ([float(np.mean(runs))] if len(runs) else
+                      list(np.arange(self.min_run_m, self.max_run_m + 1e-9, 0.02)))
+        s_groups = [g @ travel for g in groups]
+        comb = _best_comb(s_groups, candidates, 0.04, self.min_extension_points)
+        if comb is None:
+            return model
+        s0, run = comb
+        if run < 0:
+            travel, run = -travel, -run  # the leg goes on away from its first edge
+            s_groups = [-x for x in s_groups]
+            s0 = -s0
         side = np.array([-travel[1], travel[0]])
         edges = []
-        for group, keep in zip(groups, inliers):
-            if keep.sum() < self.min_extension_points:
+        for j, (group, s) in enumerate(zip(groups, s_groups)):
+            at = s0 + j * run
+            keep = np.abs(s - at) <= 0.04
+            # A line, not a surface full of drops (the floor at the leg's foot): half a
+            # run to either side holds less than half as many.
+            beside = max(np.count_nonzero(np.abs(s - (at + d)) <= 0.04)
+                         for d in (-0.5 * run, 0.5 * run))
+            if keep.sum() < max(self.min_extension_points, 2 * beside):
                 break
             lateral = _lateral_range(group[keep] @ side)
             if lateral[1] - lateral[0] < 0.1:
                 break
-            edges.append(Edge(*_median_se(group[keep] @ travel), lateral, int(keep.sum())))
-        if len(edges) >= 2 and edges[1].distance_m < edges[0].distance_m:
-            travel = -travel  # the leg goes on away from its first edge
-            edges = [replace(e, distance_m=-e.distance_m,
-                             lateral_m=(-e.lateral_m[1], -e.lateral_m[0])) for e in edges]
+            edges.append(Edge(*_median_se(s[keep]), lateral, int(keep.sum())))
         n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
                                0.35)
         if n < 2:
@@ -912,10 +935,10 @@ class GeometricDetector:
                          floor_z: float) -> dict:
         """:meth:`_turned_leg` of a descending flight: the second leg's nosings run away
         from the camera, along the image columns, and show as drops along the image rows
-        (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Nosing k is the drops
-        from within max(2 cm, 15 % of R) of k R below the floor (``floor_z``, relative to
+        (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Nosing k is the
+        drops from within max(2 cm, 15 % of R) of k R below the floor (``floor_z``, relative to
         the camera), from the first leg's landing on (one unseen nosing allowed before the
-        first)."""
+        first), each tooth one rise below the last one found."""
         rise = _model_rise(model)
         if rise is None:
             return model
@@ -924,13 +947,16 @@ class GeometricDetector:
         tol = max(0.02, 0.15 * rise)
         first = len(model["edges"])
         groups, teeth = [], []
+        expected = first * rise
         for k in range(first, first + 24):
-            group = np.abs(depth - k * rise) <= tol
+            group = np.abs(depth - expected) <= tol
             if group.sum() >= self.min_extension_points:
                 groups.append(near[group, :2])
                 teeth.append(k)
+                expected = _quantiles(depth[group], (0.5,))[0]  # no drift of R's error
             elif groups or k > first:
                 break
+            expected += rise
         if len(groups) < 2:
             return model
         return self._turned_leg(model, all_pts, groups, teeth[0])
@@ -1380,6 +1406,47 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
             return None  # not elongated: no line
         normal = vecs[:, 0] if vecs[:, 0] @ best > 0 else -vecs[:, 0]
     return normal, masks
+
+
+def _best_comb(values: list[np.ndarray], runs: list[float], half_width: float,
+               min_count: int) -> tuple[float, float] | None:
+    """The comb of teeth ``s0 + j * run`` (tooth j for the (N_j,) ``values[j]``, either
+    direction: ``run`` negative for a comb going down) whose teeth, ``half_width`` each,
+    hold ``min_count`` values in most groups in a row from the first, then most values in
+    those: (s0, run), or None when no tooth 0 holds ``min_count``. ``s0`` runs over the
+    first group's values, on a 1 cm grid."""
+    bin_m = 0.01
+    lo = min(float(v.min()) for v in values) - 1.0
+    size = int((max(float(v.max()) for v in values) + 1.0 - lo) / bin_m) + 2
+    reach = round(half_width / bin_m)
+    windows = []  # values within half_width of each bin, per group
+    for v in values:
+        cum = np.concatenate([[0], np.cumsum(np.bincount(((v - lo) / bin_m).astype(np.intp),
+                                                         minlength=size))])
+        idx = np.arange(size)
+        windows.append(cum[np.minimum(idx + reach + 1, size)] - cum[np.maximum(idx - reach, 0)])
+    starts = np.arange(size)
+    starts = starts[windows[0] >= min_count]
+    if not len(starts):
+        return None
+    best, best_key = None, None
+    for run in runs:
+        for signed in (run, -run):
+            filled = np.ones(len(starts), dtype=bool)
+            teeth = np.zeros(len(starts), dtype=np.intp)
+            total = np.zeros(len(starts))
+            for j, window in enumerate(windows):
+                at = starts + round(j * signed / bin_m)
+                inside = (at >= 0) & (at < size)
+                count = np.where(inside, window[np.clip(at, 0, size - 1)], 0)
+                filled &= count >= min_count
+                teeth += filled
+                total += np.where(filled, count, 0)
+            i = int(np.lexsort((total, teeth))[-1])
+            key = (int(teeth[i]), float(total[i]))
+            if best_key is None or key > best_key:
+                best, best_key = (lo + (starts[i] + 0.5) * bin_m, signed), key
+    return best
 
 
 def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None) -> float:
