@@ -60,7 +60,8 @@ floor is found):
    drops by a rise onto something farther (:func:`_sideways_drops`, from flat points:
    posts drop at every height), one rise after another below the first leg's last
    (:meth:`_turned_leg_down`); ascending, its treads are levels one rise after another
-   above the landing, each running into the next (:meth:`_turned_leg_up`). Their edges,
+   above the landing, each running into the next, or above eye height its risers fill
+   the height bands one rise apart (:meth:`_turned_leg_up`). Their edges,
    beyond the first leg's last, must be parallel lines crossing it at 70-110 deg, one
    run apart (the first leg's, where it has one: :func:`_best_comb`), each a line rather
    than a surface full of drops, at least two, then followed on like the first leg. They count as steps
@@ -583,7 +584,7 @@ class GeometricDetector:
                  "level_k": [k for _, k in kept]}
         model = self._extend(all_pts, model)
         if direction == "up":
-            return self._turned_leg_up(model, all_pts, pts, level_of, levels)
+            return self._turned_leg_up(model, all_pts, pts, level_of, levels, vertical)
         return model
 
     def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, all_pts: np.ndarray,
@@ -962,22 +963,46 @@ class GeometricDetector:
         return self._turned_leg(model, all_pts, groups, teeth[0])
 
     def _turned_leg_up(self, model: dict, all_pts: np.ndarray, pts: np.ndarray,
-                       level_of: np.ndarray, levels: list[Level]) -> dict:
-        """:meth:`_turned_leg` of an ascending flight: the second leg's treads are strips
-        along the image columns, so its edges show where one level runs into the next one
-        up walking along the image rows (either way; ``level_of``: the (h, w) level index
-        of the grid ``pts``, -1 for none). The treads are the levels each within
-        max(2.5 cm, 15 % of R) of one rise above the one before, from the first leg's
-        landing on; edge k + 1 is the end of tread k where tread k + 1 begins."""
+                       level_of: np.ndarray, levels: list[Level], vertical: np.ndarray
+                       ) -> dict:
+        """:meth:`_turned_leg` of an ascending flight, from its treads where they are seen
+        (:meth:`_turned_treads`), else from its risers: above eye height the treads are
+        unseen and the risers, facing sideways, show; riser k + 1 fills the height band
+        [k R, (k + 1) R] above the floor (its outer 15 % left out: nosings and treads lie
+        there), from the first leg's landing on (``vertical``: the (h, w) mask of riser
+        candidates in the grid ``pts``)."""
         rise = _model_rise(model)
         if rise is None:
             return model
-        base = model["levels"][0].height_m
+        first = len(model["edges"])
+        groups = self._turned_treads(model, rise, pts, level_of, levels)
+        turned = (self._turned_leg(model, all_pts, groups, first + 1) if len(groups) >= 2
+                  else model)
+        if "turned" in turned:
+            return turned
+        p = pts[vertical]
+        dz = p[:, 2] - model["levels"][0].height_m
+        groups = []
+        for k in range(first, first + 24):
+            group = p[(dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise), :2].astype(float)
+            if len(group) < self.min_extension_points:
+                break
+            groups.append(group)
+        return self._turned_leg(model, all_pts, groups, first + 1) if len(groups) >= 2 else model
+
+    def _turned_treads(self, model: dict, rise: float, pts: np.ndarray, level_of: np.ndarray,
+                       levels: list[Level]) -> list[np.ndarray]:
+        """The (M, 2) edge points of an ascending flight's turned second leg from its treads:
+        strips along the image columns, so its edges show where one level runs into the
+        next one up walking along the image rows (either way; ``level_of``: the (h, w)
+        level index of the grid ``pts``, -1 for none). The treads are the levels each
+        within max(2.5 cm, 15 % of ``rise``) of one rise above the one before, from the
+        first leg's landing on; edge k + 1 is the end of tread k where tread k + 1
+        begins. Empty without three such treads."""
         tol = max(0.025, 0.15 * rise)
         heights = np.array([lev.height_m for lev in levels])
-        first = len(model["edges"])
-        tread = []  # level index of each tread from the landing (k = first) up
-        expected = base + first * rise
+        tread = []  # level index of each tread from the landing up
+        expected = model["levels"][0].height_m + len(model["edges"]) * rise
         for _ in range(24):
             near = np.flatnonzero(np.abs(heights - expected) <= tol)
             if not len(near):
@@ -985,23 +1010,21 @@ class GeometricDetector:
             tread.append(int(near[np.argmax([levels[j].count for j in near])]))
             expected = heights[tread[-1]] + rise  # one rise above the last (no drift)
         if len(tread) < 3:
-            return model
-        rows = [_column_transitions(grid.T) for grid in (level_of, level_of[:, ::-1])]
+            return []
         w = level_of.shape[1]
+        walks = [_column_transitions(grid.T) for grid in (level_of, level_of[:, ::-1])]
         groups = []
         for a, b in itertools.pairwise(tread):
             xy = []
-            for flip, pairs in enumerate(rows):
+            for flipped, pairs in enumerate(walks):
                 sel = (pairs[:, 2] == a) & (pairs[:, 3] == b)
-                cols = pairs[sel, 0] if not flip else w - 1 - pairs[sel, 0]
+                cols = w - 1 - pairs[sel, 0] if flipped else pairs[sel, 0]
                 xy.append(pts[pairs[sel, 1], cols, :2].astype(float))
             group = np.concatenate(xy)
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
-        if len(groups) < 2:
-            return model
-        return self._turned_leg(model, all_pts, groups, first + 1)
+        return groups
 
     def _extend(self, all_pts: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
