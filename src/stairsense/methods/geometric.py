@@ -865,10 +865,8 @@ class GeometricDetector:
         (M, 2) floor-frame points of each of its candidate edges in order (the first one
         step number ``first`` past the floor) beyond the first leg's last edge: the edges
         are parallel lines crossing the first leg's at 70-110 deg (direction from the
-        first three), one run apart (:func:`_best_comb`), each seen in
-        ``min_extension_points`` along 0.1 m and twice as many as half a run to either
-        side; at least two at regular runs, else ``model`` unchanged; then followed on
-        over ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction,
+        first three), one run apart (:meth:`_comb_edges`); at least two at regular runs,
+        else ``model`` unchanged; then followed on over ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction,
         its edges (distances along it) and ``first``."""
         # The landing lies beyond the first leg's last edge: so does the second leg.
         last = model["edges"][-1].distance_m - 0.1
@@ -879,42 +877,18 @@ class GeometricDetector:
             return model
         heading = _heading_deg(model["travel"])
         # The direction from the first three (beyond the leg, the floor at its foot makes
-        # many more drops and would outvote it); each edge its densest line along it.
+        # many more drops and would outvote it).
         lines = _edge_lines(groups[:3], angles_deg=(heading + 70.0, heading + 110.0))
         if lines is None:
             return model
         travel = lines[0]
-        # One edge per group, one run apart: the comb of teeth s0 + j T (j: the group) that
-        # the most groups, from the first, fill; T the first leg's run where it has one
-        # (one staircase), else any plausible run.
+        # One edge per group, one run apart: T the first leg's run where it has one (one
+        # staircase), else any plausible run.
         runs = np.diff([e.distance_m for e in model["edges"]])
         runs = runs[(runs >= self.min_run_m) & (runs <= self.max_run_m)]
-        candidates = ([float(np.mean(runs))] if len(runs) else
-                      list(np.arange(self.min_run_m, self.max_run_m + 1e-9, 0.02)))
-        s_groups = [g @ travel for g in groups]
-        comb = _best_comb(s_groups, candidates, 0.04, self.min_extension_points)
-        if comb is None:
-            return model
-        s0, run = comb
-        if run < 0:
-            travel, run = -travel, -run  # the leg goes on away from its first edge
-            s_groups = [-x for x in s_groups]
-            s0 = -s0
-        side = np.array([-travel[1], travel[0]])
-        edges = []
-        for j, (group, s) in enumerate(zip(groups, s_groups)):
-            at = s0 + j * run
-            keep = np.abs(s - at) <= 0.04
-            # A line, not a surface full of drops (the floor at the leg's foot): half a
-            # run to either side holds less than half as many.
-            beside = max(np.count_nonzero(np.abs(s - (at + d)) <= 0.04)
-                         for d in (-0.5 * run, 0.5 * run))
-            if keep.sum() < max(self.min_extension_points, 2 * beside):
-                break
-            lateral = _lateral_range(group[keep] @ side)
-            if lateral[1] - lateral[0] < 0.1:
-                break
-            edges.append(Edge(*_median_se(s[keep]), lateral, int(keep.sum())))
+        travel, edges = self._comb_edges(groups, travel, [float(np.mean(runs))] if len(runs)
+                                         else list(np.arange(self.min_run_m,
+                                                             self.max_run_m + 1e-9, 0.02)))
         n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
                                0.35)
         if n < 2:
@@ -931,6 +905,36 @@ class GeometricDetector:
                        replace(model["levels"][0], height_m=start + (n if up else -n) * rise)],
             "level_k": [0, n]})
         return {**model, "turned": {"travel": travel, "edges": leg["edges"], "first": first}}
+
+    def _comb_edges(self, groups: list[np.ndarray], travel: np.ndarray,
+                    runs: list[float]) -> tuple[np.ndarray, list[Edge]]:
+        """Edges of the (M, 2) point ``groups``, one per group along ``travel``, one of the
+        candidate ``runs`` apart (:func:`_best_comb`; the travel direction flipped where
+        the comb goes down), each seen in ``min_extension_points`` along 0.1 m and twice
+        as many as half a run to either side (a line, not a surface full of drops such as
+        the floor at a leg's foot); the edges up to the first that fails."""
+        s_groups = [g @ travel for g in groups]
+        comb = _best_comb(s_groups, runs, 0.04, self.min_extension_points)
+        if comb is None:
+            return travel, []
+        s0, run = comb
+        if run < 0:
+            travel, run, s0 = -travel, -run, -s0  # the leg goes on away from its first edge
+            s_groups = [-x for x in s_groups]
+        side = np.array([-travel[1], travel[0]])
+        edges = []
+        for j, (group, s) in enumerate(zip(groups, s_groups)):
+            at = s0 + j * run
+            keep = np.abs(s - at) <= 0.04
+            beside = max(np.count_nonzero(np.abs(s - (at + d)) <= 0.04)
+                         for d in (-0.5 * run, 0.5 * run))
+            if keep.sum() < max(self.min_extension_points, 2 * beside):
+                break
+            lateral = _lateral_range(group[keep] @ side)
+            if lateral[1] - lateral[0] < 0.1:
+                break
+            edges.append(Edge(*_median_se(s[keep]), lateral, int(keep.sum())))
+        return travel, edges
 
     def _turned_leg_down(self, model: dict, all_pts: np.ndarray, sideways,
                          floor_z: float) -> dict:
