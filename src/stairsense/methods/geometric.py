@@ -584,7 +584,7 @@ class GeometricDetector:
                  "level_k": [k for _, k in kept]}
         model = self._extend(all_pts, model)
         if direction == "up":
-            return self._turned_leg_up(model, all_pts, pts, level_of, levels, vertical)
+            return self._turned_leg_up(model, all_pts, pts, level_of, levels, vertical_pts)
         return model
 
     def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, all_pts: np.ndarray,
@@ -877,8 +877,10 @@ class GeometricDetector:
             return model
         heading = _heading_deg(model["travel"])
         # The direction from the first three (beyond the leg, the floor at its foot makes
-        # many more drops and would outvote it).
-        lines = _edge_lines(groups[:3], angles_deg=(heading + 70.0, heading + 110.0))
+        # many more drops and would outvote it), 400 points each at most (evenly strided:
+        # plenty for a direction, and cheap).
+        lines = _edge_lines([g[::max(1, -(-len(g) // 400))] for g in groups[:3]],
+                            angles_deg=(heading + 70.0, heading + 110.0))
         if lines is None:
             return model
         travel = lines[0]
@@ -967,14 +969,14 @@ class GeometricDetector:
         return self._turned_leg(model, all_pts, groups, teeth[0])
 
     def _turned_leg_up(self, model: dict, all_pts: np.ndarray, pts: np.ndarray,
-                       level_of: np.ndarray, levels: list[Level], vertical: np.ndarray
+                       level_of: np.ndarray, levels: list[Level], vertical_pts: np.ndarray
                        ) -> dict:
         """:meth:`_turned_leg` of an ascending flight, from its treads where they are seen
         (:meth:`_turned_treads`), else from its risers: above eye height the treads are
         unseen and the risers, facing sideways, show; riser k + 1 fills the height band
         [k R, (k + 1) R] above the floor (its outer 15 % left out: nosings and treads lie
-        there), from the first leg's landing on (``vertical``: the (h, w) mask of riser
-        candidates in the grid ``pts``)."""
+        there), from the first leg's landing on (``vertical_pts``: (N, 3) the riser
+        candidates of the grid ``pts``)."""
         rise = _model_rise(model)
         if rise is None:
             return model
@@ -984,7 +986,7 @@ class GeometricDetector:
                   else model)
         if "turned" in turned:
             return turned
-        p = pts[vertical]
+        p = vertical_pts
         dz = p[:, 2] - model["levels"][0].height_m
         groups = []
         for k in range(first, first + 24):
@@ -1443,17 +1445,18 @@ def _best_comb(values: list[np.ndarray], runs: list[float], half_width: float,
     those: (s0, run), or None when no tooth 0 holds ``min_count``. ``s0`` runs over the
     first group's values, on a 1 cm grid."""
     bin_m = 0.01
-    lo = min(float(v.min()) for v in values) - 1.0
-    size = int((max(float(v.max()) for v in values) + 1.0 - lo) / bin_m) + 2
     reach = round(half_width / bin_m)
+    # Room for every shift of the comb, so that teeth off the values index zeros.
+    pad = round(max(runs) * len(values) / bin_m) + reach + 1
+    lo = min(float(v.min()) for v in values) - pad * bin_m
+    size = round((max(float(v.max()) for v in values) - lo) / bin_m) + pad + 1
+    idx = np.arange(size)
     windows = []  # values within half_width of each bin, per group
     for v in values:
         cum = np.concatenate([[0], np.cumsum(np.bincount(((v - lo) / bin_m).astype(np.intp),
                                                          minlength=size))])
-        idx = np.arange(size)
         windows.append(cum[np.minimum(idx + reach + 1, size)] - cum[np.maximum(idx - reach, 0)])
-    starts = np.arange(size)
-    starts = starts[windows[0] >= min_count]
+    starts = np.flatnonzero(windows[0] >= min_count)
     if not len(starts):
         return None
     best, best_key = None, None
@@ -1463,10 +1466,10 @@ def _best_comb(values: list[np.ndarray], runs: list[float], half_width: float,
             teeth = np.zeros(len(starts), dtype=np.intp)
             total = np.zeros(len(starts))
             for j, window in enumerate(windows):
-                at = starts + round(j * signed / bin_m)
-                inside = (at >= 0) & (at < size)
-                count = np.where(inside, window[np.clip(at, 0, size - 1)], 0)
+                count = window[starts + round(j * signed / bin_m)]
                 filled &= count >= min_count
+                if not filled.any():
+                    break
                 teeth += filled
                 total += np.where(filled, count, 0)
             i = int(np.lexsort((total, teeth))[-1])
