@@ -404,10 +404,12 @@ def test_hard_negatives_are_none(family):
         assert report.label == "none", (family, index, report.stairs)
 
 
-@pytest.mark.parametrize("index,family", [(21, "bookshelf"), (38, "bench"), (57, "bookshelf")])
+@pytest.mark.parametrize("index,family", [(21, "bookshelf"), (38, "bench"), (57, "bookshelf"),
+                                          (41, "furniture")])
 def test_seats_and_shelves_in_doubled_noise_are_none(index, family):
     """A bench seat or a shelf two riser heights up, with one more level above, passes for
-    a flight whose first tread is unseen; with twice the D435 noise (0.16 px) these did."""
+    a flight whose first tread is unseen; with twice the D435 noise (0.16 px) these did.
+    A chair 0.75 m ahead made two edges 0.24-0.32 m wide, a flight up 0.23 m a step."""
     rng = np.random.default_rng([11, index])
     scene = generate.sample_scene(rng, family, generate.PRESETS["mixed"])
     pose = generate.sample_pose(rng, scene)

@@ -84,7 +84,8 @@ floor is found):
    camera within ``single_step_max_heading_deg`` and within ``single_step_max_distance_m``
    (ascending, descending; farther, one edge alone is too often a shadow or a stripe); a
    drop-off deeper than a step (what it lands on is direct evidence) up to
-   ``max_distance_m``.
+   ``max_distance_m``. Two edges up count only where seen at least
+   ``min_two_edge_width_m`` wide (a chair's seat and back are narrower).
    Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
    A descending hypothesis whose first edge lies more than 0.3 m nearer than the chosen
@@ -165,6 +166,7 @@ class GeometricDetector:
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
+                 min_two_edge_width_m: float = 0.35,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
@@ -194,6 +196,7 @@ class GeometricDetector:
         self.single_step_max_heading_deg = single_step_max_heading_deg
         self.single_step_max_distance_m = tuple(single_step_max_distance_m)
         self.single_step_min_points = single_step_min_points
+        self.min_two_edge_width_m = min_two_edge_width_m
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.max_landing_m = max_landing_m
@@ -1188,6 +1191,11 @@ class GeometricDetector:
             return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
         if abs(heading) > self.max_heading_deg:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
+        if direction == "up" and n == 2 and max(widths) < self.min_two_edge_width_m:
+            # Stairs are at least 0.6 m wide; two edges seen narrower are a seat and its
+            # back, or a box on a box.
+            return (f"two edges {max(widths):.2f} m wide, narrower than "
+                    f"{self.min_two_edge_width_m} m")
         if n == 1:
             # A drop-off deeper than a step is a hazard by what it lands on, at any range.
             hazard = drop is not None or (
