@@ -61,10 +61,10 @@ floor is found):
    posts drop at every height), one rise after another below the first leg's last
    (:meth:`_turned_leg_down`); ascending, its treads are levels one rise after another
    above the landing, each running into the next, or above eye height its risers fill
-   the height bands one rise apart (:meth:`_turned_leg_up`). Their edges,
-   beyond the first leg's last, must be parallel lines crossing it at 70-110 deg, one
-   run apart (the first leg's, where it has one: :func:`_best_comb`), each a line rather
-   than a surface full of drops, at least two, then followed on like the first leg. They count as steps
+   the height bands one rise apart (:meth:`_turned_leg_up`). Their edges, beyond the
+   first leg's last, must be parallel lines crossing it at 70-110 deg, one run apart (the
+   first leg's, where it has one: :func:`_best_comb`), each a line rather than a surface
+   full of drops, at least two, then followed on like the first leg. They count as steps
    (``extra["turned_leg"]``: how many, and the leg's heading); the flight's model stays
    the first leg's.
 9. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
@@ -869,8 +869,9 @@ class GeometricDetector:
         step number ``first`` past the floor) beyond the first leg's last edge: the edges
         are parallel lines crossing the first leg's at 70-110 deg (direction from the
         first three), one run apart (:meth:`_comb_edges`); at least two at regular runs,
-        else ``model`` unchanged; then followed on over ``all_pts`` (:meth:`_extend`). Adds ``"turned"``: the leg's travel direction,
-        its edges (distances along it) and ``first``."""
+        else ``model`` unchanged; then followed on over ``all_pts`` (:meth:`_extend`).
+        Adds ``"turned"``: the leg's travel direction, its edges (distances along it) and
+        ``first``."""
         # The landing lies beyond the first leg's last edge: so does the second leg.
         last = model["edges"][-1].distance_m - 0.1
         groups = [g[g @ model["travel"] > last] for g in groups]
@@ -945,10 +946,10 @@ class GeometricDetector:
                          floor_z: float) -> dict:
         """:meth:`_turned_leg` of a descending flight: the second leg's nosings run away
         from the camera, along the image columns, and show as drops along the image rows
-        (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Nosing k is the
-        drops from within max(2 cm, 15 % of R) of k R below the floor (``floor_z``, relative to
-        the camera), from the first leg's landing on (one unseen nosing allowed before the
-        first), each tooth one rise below the last one found."""
+        (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Each nosing
+        is the drops from within max(2 cm, 15 % of R) of one rise below the one before,
+        the first one rise below the first leg's last (``floor_z``: the floor's height
+        relative to the camera; one unseen nosing allowed before the first)."""
         rise = _model_rise(model)
         if rise is None:
             return model
@@ -989,11 +990,11 @@ class GeometricDetector:
                   else model)
         if "turned" in turned:
             return turned
-        p = vertical_pts
-        dz = p[:, 2] - model["levels"][0].height_m
+        dz = vertical_pts[:, 2] - model["levels"][0].height_m
         groups = []
         for k in range(first, first + 24):
-            group = p[(dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise), :2].astype(float)
+            band = (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
+            group = vertical_pts[band, :2].astype(float)
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
