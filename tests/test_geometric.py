@@ -210,6 +210,17 @@ def test_straight_flight_in_noise_has_no_turned_leg():
     assert report.stairs.num_steps <= sim.truth.stairs.num_steps
 
 
+@pytest.mark.parametrize("index", [183, 478])
+def test_riser_running_out_of_the_image_is_not_counted(index):
+    """Benchmark frames (seed 2026), flights up 1.5 and 3 m away whose next riser runs out
+    of the top of the image: its nosing is unseen, so the truth does not count it, and
+    neither does the report (one step too many before)."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond

@@ -33,7 +33,7 @@ floor is found):
    next edge's line) is placed from the others, in flights with at least
    ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one
    run at a time (:meth:`_extend`; ascending, also across one landing, to the nearest
-   riser band beyond it). Ascending, a level
+   riser band beyond it; a riser running out of the top of the image is not counted). Ascending, a level
    must run straight into the next one up (a riser between): where the next level begins
    more than ``max_riser_advance_m`` farther on, a slope joins them (a ramp) and the
    flight ends there.
@@ -166,7 +166,7 @@ class GeometricDetector:
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
-                 min_two_edge_width_m: float = 0.35,
+                 min_two_edge_width_m: float = 0.35, image_top_share: float = 0.2,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
@@ -197,6 +197,7 @@ class GeometricDetector:
         self.single_step_max_distance_m = tuple(single_step_max_distance_m)
         self.single_step_min_points = single_step_min_points
         self.min_two_edge_width_m = min_two_edge_width_m
+        self.image_top_share = image_top_share
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.max_landing_m = max_landing_m
@@ -275,12 +276,11 @@ class GeometricDetector:
         counts = np.zeros((len(levels), len(levels)), dtype=np.intp)
         np.add.at(counts, (transitions[:, 2], transitions[:, 3]), 1)
         models = []
-        all_pts = pts.reshape(-1, 3)  # (h * w, 3), for following flights beyond their levels
         for direction in ("up", "down"):
             start = self._lowest_start(levels, counts, floor) if direction == "up" else floor
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
-                model = self._flight(pts, all_pts, diff, transitions, vertical, levels,
+                model = self._flight(pts, diff, transitions, vertical, levels,
                                      level_of, chain, direction)
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
@@ -290,7 +290,7 @@ class GeometricDetector:
         jumps = _occluding_jumps(pts, horizontal)  # the tilt fit changed heights only
         # Drops along image rows, for turned second legs: computed once, where needed.
         sideways = functools.cache(lambda: _sideways_drops(raw, flat))
-        models.append(self._nosing_flight(raw, raw, sideways, all_pts, jumps, levels, floor,
+        models.append(self._nosing_flight(raw, raw, sideways, pts, jumps, levels, floor,
                                           "nosings"))
         models = [m for m in models if m is not None]
         lap("edges")
@@ -302,7 +302,7 @@ class GeometricDetector:
         # where the raw ones make no plausible flight.
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
-            averaged = self._nosing_flight(raw, pts, sideways, all_pts, jumps, levels, floor,
+            averaged = self._nosing_flight(raw, pts, sideways, pts, jumps, levels, floor,
                                            "nosings-averaged")
             # Averaging along rows smears nosings that cross the view obliquely: averaged
             # points are trusted for flights within 45 deg of facing the camera.
@@ -314,7 +314,7 @@ class GeometricDetector:
         # nosings win over any flight).
         if not any(isinstance(r, StairReport) and (r.label == "up" or r.extra["hypothesis"]
                                                    != "levels") for r in outcomes):
-            risers = self._riser_flight(pts, all_pts, valid & ~flat, levels[floor],
+            risers = self._riser_flight(pts, valid & ~flat, levels[floor],
                                         intrinsics.fx)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
@@ -482,12 +482,12 @@ class GeometricDetector:
                               self.max_rise_m, lambda i, j: counts[i, j],
                               self.min_edge_points)
 
-    def _flight(self, pts, all_pts, diff, pairs, vertical, levels, level_of, chain,
+    def _flight(self, pts, diff, pairs, vertical, levels, level_of, chain,
                 direction):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
         transitions), their shared direction and distances; an edge hidden by a missing
         level is filled in one run on; None without a well-supported edge. ``pts`` is the
-        (h, w, 3) grid, ``all_pts`` its points as (h * w, 3)."""
+        (h, w, 3) row-averaged floor-frame grid."""
         groups = []
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
@@ -585,12 +585,12 @@ class GeometricDetector:
         model = {"hypothesis": "levels", "direction": direction, "travel": travel,
                  "edges": edges, "levels": [levels[j] for j, _ in kept],
                  "level_k": [k for _, k in kept]}
-        model = self._extend(all_pts, model)
+        model = self._extend(pts, model)
         if direction == "up":
-            return self._turned_leg_up(model, all_pts, pts, level_of, levels, vertical_pts)
+            return self._turned_leg_up(model, pts, level_of, levels, vertical_pts)
         return model
 
-    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, all_pts: np.ndarray,
+    def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, floor_grid: np.ndarray,
                        jumps, levels: list[Level], floor: int, hypothesis: str
                        ) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
@@ -684,10 +684,10 @@ class GeometricDetector:
                     nosing_levels = [*nosing_levels, max(below, key=lambda lev: lev.count)]
                 else:
                     return None
-            return self._turned_leg_down(self._extend(all_pts, {
+            return self._turned_leg_down(self._extend(floor_grid, {
                 "hypothesis": hypothesis, "direction": "down", "travel": travel,
                 "edges": edges, "levels": nosing_levels,
-                "level_k": list(range(len(nosing_levels)))}), all_pts, sideways, floor_z)
+                "level_k": list(range(len(nosing_levels)))}), floor_grid, sideways, floor_z)
 
         # Nosings beyond the first seen in fewer points than the flight is followed by
         # (_extend) are often something else (a landing's far end, a turned flight): the
@@ -703,7 +703,7 @@ class GeometricDetector:
             return first or whole
         return {**first, "fallback": whole}
 
-    def _riser_flight(self, pts: np.ndarray, all_pts: np.ndarray, steep: np.ndarray,
+    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray,
                       floor: Level, fx: float) -> dict | None:
         """Ascending stairs from their risers alone: far away or from a low camera, treads
         above eye height are unseen and those below are slivers, but riser k fills the
@@ -713,7 +713,7 @@ class GeometricDetector:
         whose bands each pile up at one distance, one run further per band, from the
         floor up, wins. Points pile up along the travel direction found by the Hough
         search over 8 cm height slices. ``fx``: the focal length (px), for the noise.
-        The flight is then followed over ``all_pts`` (:meth:`_extend`). None without at
+        The flight is then followed over ``pts`` (:meth:`_extend`). None without at
         least three risers."""
         p = pts[steep]
         dz = p[:, 2] - floor.height_m
@@ -785,7 +785,7 @@ class GeometricDetector:
         if n < 3:
             return None
         edges, levels = edges[:n], levels[:n]
-        return self._extend(all_pts, {"hypothesis": "risers", "direction": "up",
+        return self._extend(pts, {"hypothesis": "risers", "direction": "up",
                                       "travel": travel, "edges": edges, "levels": levels,
                                       "level_k": list(range(len(levels)))})
 
@@ -862,14 +862,14 @@ class GeometricDetector:
                     best, best_count = chain, count
         return best
 
-    def _turned_leg(self, model: dict, all_pts: np.ndarray, groups: list[np.ndarray],
+    def _turned_leg(self, model: dict, floor_grid: np.ndarray, groups: list[np.ndarray],
                     first: int) -> dict:
         """A flight's second leg, turned about a landing (L-shaped flights), from the
         (M, 2) floor-frame points of each of its candidate edges in order (the first one
         step number ``first`` past the floor) beyond the first leg's last edge: the edges
         are parallel lines crossing the first leg's at 70-110 deg (direction from the
         first three), one run apart (:meth:`_comb_edges`); at least two at regular runs,
-        else ``model`` unchanged; then followed on over ``all_pts`` (:meth:`_extend`).
+        else ``model`` unchanged; then followed on over ``floor_grid`` (:meth:`_extend`).
         Adds ``"turned"``: the leg's travel direction, its edges (distances along it) and
         ``first``."""
         # The landing lies beyond the first leg's last edge: so does the second leg.
@@ -905,7 +905,7 @@ class GeometricDetector:
         rise = _model_rise(model)
         up = model["direction"] == "up"
         start = model["levels"][0].height_m + (first - 1 if up else -first) * rise
-        leg = self._extend(all_pts, {
+        leg = self._extend(floor_grid, {
             "direction": model["direction"], "travel": travel, "edges": edges[:n],
             "levels": [replace(model["levels"][0], height_m=start),
                        replace(model["levels"][0], height_m=start + (n if up else -n) * rise)],
@@ -942,7 +942,7 @@ class GeometricDetector:
             edges.append(Edge(*_median_se(s[keep]), lateral, int(keep.sum())))
         return travel, edges
 
-    def _turned_leg_down(self, model: dict, all_pts: np.ndarray, sideways,
+    def _turned_leg_down(self, model: dict, floor_grid: np.ndarray, sideways,
                          floor_z: float) -> dict:
         """:meth:`_turned_leg` of a descending flight: the second leg's nosings run away
         from the camera, along the image columns, and show as drops along the image rows
@@ -970,11 +970,10 @@ class GeometricDetector:
             expected += rise
         if len(groups) < 2:
             return model
-        return self._turned_leg(model, all_pts, groups, teeth[0])
+        return self._turned_leg(model, floor_grid, groups, teeth[0])
 
-    def _turned_leg_up(self, model: dict, all_pts: np.ndarray, pts: np.ndarray,
-                       level_of: np.ndarray, levels: list[Level], vertical_pts: np.ndarray
-                       ) -> dict:
+    def _turned_leg_up(self, model: dict, pts: np.ndarray, level_of: np.ndarray,
+                       levels: list[Level], vertical_pts: np.ndarray) -> dict:
         """:meth:`_turned_leg` of an ascending flight, from its treads where they are seen
         (:meth:`_turned_treads`), else from its risers: above eye height the treads are
         unseen and the risers, facing sideways, show; riser k + 1 fills the height band
@@ -986,7 +985,7 @@ class GeometricDetector:
             return model
         first = len(model["edges"])
         groups = self._turned_treads(model, rise, pts, level_of, levels)
-        turned = (self._turned_leg(model, all_pts, groups, first + 1) if len(groups) >= 2
+        turned = (self._turned_leg(model, pts, groups, first + 1) if len(groups) >= 2
                   else model)
         if "turned" in turned:
             return turned
@@ -998,7 +997,7 @@ class GeometricDetector:
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
-        return self._turned_leg(model, all_pts, groups, first + 1) if len(groups) >= 2 else model
+        return self._turned_leg(model, pts, groups, first + 1) if len(groups) >= 2 else model
 
     def _turned_treads(self, model: dict, rise: float, pts: np.ndarray, level_of: np.ndarray,
                        levels: list[Level]) -> list[np.ndarray]:
@@ -1036,14 +1035,17 @@ class GeometricDetector:
             groups.append(group)
         return groups
 
-    def _extend(self, all_pts: np.ndarray, model: dict) -> dict:
+    def _extend(self, floor_grid: np.ndarray, model: dict) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
         show risers only); descending, the visible strip of the last tread, whose far
         end is the next nosing. The run comes from the edges found, or for a single
-        ascending edge from the riser band that best fits one. ``all_pts``: (N, 3) the
-        frame's floor-frame points, NaN where invalid (NaN compares False: they drop out)."""
+        ascending edge from the riser band that best fits one. ``floor_grid``: the
+        frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN compares False: those
+        points drop out). A riser running out of the top of the image (over
+        ``image_top_share`` of its points in the grid's top two rows) is not counted:
+        its top, the step's nosing, is unseen."""
         edges: list[Edge] = model["edges"]
         up = model["direction"] == "up"
         heights = [lev.height_m for lev in model["levels"]]
@@ -1055,7 +1057,7 @@ class GeometricDetector:
             return model  # an edge no hazard alone (a kerb) is not followed on guesswork
         travel = model["travel"]
         side = np.array([-travel[1], travel[0]])
-        p = all_pts
+        p = floor_grid.reshape(-1, 3)
         t = p[:, :2] @ side.astype(np.float32)
         # The middle of the flight's width: side walls and railings stay out.
         lat_lo = min(e.lateral_m[0] for e in edges)
@@ -1064,9 +1066,11 @@ class GeometricDetector:
         s = p[:, :2] @ travel.astype(np.float32)
         # Only points beyond the last edge can show the next one.
         keep = (t >= lat_lo) & (t <= lat_hi) & (s >= edges[-1].distance_m)
+        # Row-major grid: the top two rows are the first 2 w points.
+        at_top = np.flatnonzero(keep) < 2 * floor_grid.shape[1]
         s, t, z = s[keep], t[keep], p[keep, 2]
         order = np.argsort(s)
-        s, t, z = s[order], t[order], z[order]
+        s, t, z, at_top = s[order], t[order], z[order], at_top[order]
         level = heights[0] + (rise if up else -rise) * len(edges)
 
         def in_riser_band(zs: np.ndarray) -> np.ndarray:
@@ -1106,6 +1110,8 @@ class GeometricDetector:
             count = int(box.sum())
             if count < self.min_extension_points:
                 return None
+            if up and np.count_nonzero(at_top[i:j][box]) > self.image_top_share * count:
+                return None  # the riser runs out of the image: its nosing is unseen
             median, se = _median_se(sb[box])
             if up:
                 # A riser ends one rise up; a wall or a door at its distance goes on (the
