@@ -33,10 +33,10 @@ floor is found):
    next edge's line) is placed from the others, in flights with at least
    ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one
    run at a time (:meth:`_extend`; ascending, also across one landing, to the nearest
-   riser band beyond it; a riser running out of the top of the image is not counted). Ascending, a level
-   must run straight into the next one up (a riser between): where the next level begins
-   more than ``max_riser_advance_m`` farther on, a slope joins them (a ramp) and the
-   flight ends there.
+   riser band beyond it; a riser running out of the top of the image is not counted).
+   Ascending, a level must run straight into the next one up (a riser between): where the
+   next level begins more than ``max_riser_advance_m`` farther on, a slope joins them (a
+   ramp) and the flight ends there.
 6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
    jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
    found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line,
@@ -600,9 +600,10 @@ class GeometricDetector:
         come from ``grid``: the unsmoothed ``raw`` one gives exact positions, the
         row-averaged one more of them (averaging along a row that crosses an oblique nosing
         pulls its points down and away); what the jumps land on always comes from ``raw``
-        (averaged, the landing mixes with the floor beside it). ``sideways``: a callable
-        giving the frame's drops along image rows, for a turned second leg
-        (:meth:`_turned_leg_down`)."""
+        (averaged, the landing mixes with the floor beside it). The flight is followed
+        over ``floor_grid``, the row-averaged (h, w, 3) grid (:meth:`_extend`);
+        ``sideways``: a callable giving the frame's drops along image rows, for a turned
+        second leg (:meth:`_turned_leg_down`)."""
         floor_z = levels[floor].height_m
         rows, cols = jumps
         p = grid[rows + 2, cols].astype(float)  # the near sides: they find the lines
