@@ -35,12 +35,12 @@ def grid_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics, row_step: int
 
 
 def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
-    """Average each point with its valid neighbours in the same image row (a 1 x ``width``
-    window; invalid points do not count). Step edges run along rows, so this lowers noise
-    without mixing treads and risers, which are stacked in columns."""
+    """Average each point of the (h, w, 3) ``grid`` with its valid neighbours in the same
+    image row (a 1 x ``width`` window; invalid points, NaN in every coordinate as
+    :func:`grid_points` makes them, do not count and stay NaN). Step edges run along rows,
+    so this lowers noise without mixing treads and risers, which are stacked in columns."""
     valid = np.isfinite(grid[..., 0])
-    filled = grid.copy()
-    filled[~valid] = 0.0
+    filled = np.nan_to_num(grid, nan=0.0)  # invalid points are NaN in every coordinate
     kernel = (width, 1)
     total = cv2.boxFilter(filled, -1, kernel, normalize=False, borderType=cv2.BORDER_CONSTANT)
     count = cv2.boxFilter(valid.astype(np.float32), -1, kernel, normalize=False,

@@ -256,10 +256,11 @@ class GeometricDetector:
             # A row's advance must stand out of the range noise: far off, the noise alone
             # makes a wall advance as much as a floor does.
             sigma_xy = sigma_per_range * horizontal
-            flat = (valid & (d_z < np.tan(np.radians(self.flat_slope_deg)) * d_xy
-                             + self.flat_noise_sigmas * sigma_h)
+            # Python floats: a NumPy float64 scalar would make float64 copies of the grids.
+            flat_slope = float(np.tan(np.radians(self.flat_slope_deg)))
+            flat = (valid & (d_z < flat_slope * d_xy + self.flat_noise_sigmas * sigma_h)
                     & (d_xy > self.flat_min_advance_sigmas * sigma_xy))
-            vertical = valid & (d_xy < np.tan(np.radians(self.vertical_slope_deg)) * d_z)
+            vertical = valid & (d_xy < float(np.tan(np.radians(self.vertical_slope_deg))) * d_z)
         lap("surfaces")
 
         levels, level_of, tilt = self._levels(pts, flat, raw)
@@ -393,16 +394,17 @@ class GeometricDetector:
         lab = _assign(heights, peaks, self.level_tolerance_m)
         on = lab >= 0
         n = len(peaks)
-        count = np.bincount(lab[on], minlength=n).astype(float)
+        lab_on = lab[on]
+        count = np.bincount(lab_on, minlength=n).astype(float)
         z = heights[on].astype(float)
-        mean = np.bincount(lab[on], z, minlength=n) / np.maximum(count, 1)
-        var = np.bincount(lab[on], z * z, minlength=n) / np.maximum(count, 1) - mean ** 2
+        mean = np.bincount(lab_on, z, minlength=n) / np.maximum(count, 1)
+        var = np.bincount(lab_on, z * z, minlength=n) / np.maximum(count, 1) - mean ** 2
         # Standard error inflated by 1.25 for the noise correlation along rows.
         levels = [Level(float(mean[k]), float(1.25 * np.sqrt(max(var[k], 0.0) / count[k])),
                         int(count[k])) for k in range(n) if count[k] > 0]
         remap = np.cumsum(count > 0) - 1
         level_of = np.full(flat.shape, -1, dtype=np.int32)
-        level_of.reshape(-1)[idx[on]] = remap[lab[on]]
+        level_of.reshape(-1)[idx[on]] = remap[lab_on]
         return levels, level_of, tilt
 
     def _floor(self, levels: list[Level], level_of: np.ndarray) -> int | None:
@@ -1336,7 +1338,8 @@ def _histogram_peaks(z: np.ndarray, bin_m: float, sigma_bins: float, min_count: 
     is_peak = (smooth >= padded[:-2]) & (smooth > padded[2:]) & (smooth > 0)
     idx = np.flatnonzero(is_peak)
     # Peak mass: the count within +-2 bins, so that a sharp level of few points counts.
-    mass = np.array([counts[max(0, i - 2):i + 3].sum() for i in idx])
+    cum = np.concatenate([[0.0], np.cumsum(counts)])
+    mass = cum[np.minimum(idx + 3, len(counts))] - cum[np.maximum(idx - 2, 0)]
     idx = idx[mass >= min_count]
     order = idx[np.argsort(-smooth[idx])]
     kept: list[int] = []
@@ -1381,7 +1384,10 @@ def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, 
                       for i in range(3)], axis=1)
     c = q - means[lab]
     a_mat = c[:, :2].T @ c[:, :2]
-    if np.linalg.cond(a_mat) > 1e6:
+    # Its condition number, in closed form (symmetric 2 x 2: the ratio of its eigenvalues).
+    half_trace = 0.5 * (a_mat[0, 0] + a_mat[1, 1])
+    spread = np.hypot(0.5 * (a_mat[0, 0] - a_mat[1, 1]), a_mat[0, 1])
+    if half_trace - spread <= 1e-6 * (half_trace + spread):
         return 0.0, 0.0
     a, b = np.linalg.solve(a_mat, c[:, :2].T @ c[:, 2])
     return float(a), float(b)
@@ -1394,8 +1400,8 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     points in a row (a lone point is noise)."""
     h = level_of.shape[0]
     lab = level_of[::-1]  # row 0 is now the bottom of the image
-    rows = np.arange(h)[:, None]
-    idx = np.where(lab >= 0, rows, -1)
+    rows = np.arange(h, dtype=np.int32)[:, None]  # int32 halves the work of int64 here
+    idx = np.where(lab >= 0, rows, np.int32(-1))
     last = np.maximum.accumulate(idx, axis=0)
     prev = np.full_like(last, -1)
     prev[1:] = last[:-1]
