@@ -1431,7 +1431,8 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     s = np.concatenate(groups) @ normals.T  # (N, A)
     group = np.repeat(np.arange(len(groups)), sizes)
-    bins = np.floor((s - np.minimum.reduceat(s, starts, axis=0)[group]) / half).astype(np.intp)
+    # Non-negative: truncation is the floor.
+    bins = ((s - np.minimum.reduceat(s, starts, axis=0)[group]) / half).astype(np.intp)
     nb = int(bins.max()) + 2
     cells = (group[:, None] * len(angles) + np.arange(len(angles))) * nb + bins
     hist = np.bincount(cells.ravel(), minlength=len(groups) * len(angles) * nb).reshape(
