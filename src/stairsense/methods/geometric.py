@@ -497,8 +497,8 @@ class GeometricDetector:
             # The end of level a, whichever level beyond it comes next in the column (thin
             # treads may be skipped, riser points averaged with a tread make false levels
             # between), marks edge ka + 1.
-            later = np.flatnonzero(sign * (heights - heights[a]) > 0.03)
-            sel = (pairs[:, 2] == a) & np.isin(pairs[:, 3], later)
+            later = sign * (heights - heights[a]) > 0.03  # a lookup table by level
+            sel = (pairs[:, 2] == a) & later[pairs[:, 3]]
             rows, cols = pairs[sel, 0], pairs[sel, 1]
             if len(rows) < self.min_edge_points:
                 break
