@@ -124,6 +124,9 @@ from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
 LEVEL_BIN_M = 0.01
 SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
+# The part of a riser's height band its points are taken from (nosings and treads lie
+# in the rest).
+RISER_CORE = (0.15, 0.85)
 
 
 @dataclass
@@ -352,6 +355,7 @@ class GeometricDetector:
             # The floor ends first where the user would step off: a far drop-off line
             # (a gallery's edge beyond the stairwell) is not the first step.
             report = min(nearer, key=lambda r: r.stairs.first_step.distance_m)
+        # (Steps merge by index along one leg: a flight with a turned leg is not merged.)
         longer = [r for r in reports if _same_flight(r.stairs, report.stairs)
                   and r.stairs.num_steps > report.stairs.num_steps
                   and "turned_leg" not in r.extra and "turned_leg" not in report.extra]
@@ -513,7 +517,7 @@ class GeometricDetector:
                 # advance in between); a ramp rises over a long run.
                 direct = advance[pairs[sel, 3] == b] if kb == ka + 1 else advance[:0]
                 if (len(direct) >= self.min_edge_points
-                        and _quantiles(direct, (0.5,))[0] > self.max_riser_advance_m):
+                        and _median(direct) > self.max_riser_advance_m):
                     break
                 nearer = advance < -0.05
                 xy[nearer] = start[nearer]
@@ -767,7 +771,7 @@ class GeometricDetector:
         # above the last; the last riser's top is not known.
         for k, mode in enumerate(modes):
             at = np.abs(s - mode) <= tol
-            on = at & (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
+            on = at & _in_riser_band(dz, k, rise)
             if on.sum() < 2 * self.min_edge_points:
                 break
             edges.append(Edge(*_median_se(s[on]), _lateral_range(t[on]), int(on.sum())))
@@ -804,7 +808,7 @@ class GeometricDetector:
         for rise in rises:
             band = np.floor(dz / rise).astype(np.intp)
             frac = dz / rise - band
-            core = (frac > 0.15) & (frac < 0.85)
+            core = (frac > RISER_CORE[0]) & (frac < RISER_CORE[1])
             hist = np.bincount(band[core] * nb + s_bin[core],
                                minlength=(band.max() + 1) * nb).reshape(-1, nb)
             window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
@@ -877,9 +881,8 @@ class GeometricDetector:
         ``first``."""
         # The landing lies beyond the first leg's last edge: so does the second leg.
         last = model["edges"][-1].distance_m - 0.1
-        groups = [g[g @ model["travel"] > last] for g in groups]
-        few = [len(g) < self.min_extension_points for g in groups]
-        groups = groups[:few.index(True)] if any(few) else groups
+        groups = list(itertools.takewhile(lambda g: len(g) >= self.min_extension_points,
+                                          (g[g @ model["travel"] > last] for g in groups)))
         if len(groups) < 2:
             return model
         heading = _heading_deg(model["travel"])
@@ -967,7 +970,7 @@ class GeometricDetector:
             if group.sum() >= self.min_extension_points:
                 groups.append(near[group, :2])
                 teeth.append(k)
-                expected = _quantiles(depth[group], (0.5,))[0]  # no drift of R's error
+                expected = _median(depth[group])  # no drift of R's error
             elif groups or k > first:
                 break
             expected += rise
@@ -995,8 +998,7 @@ class GeometricDetector:
         dz = vertical_pts[:, 2] - model["levels"][0].height_m
         groups = []
         for k in range(first, first + 24):
-            band = (dz > (k + 0.15) * rise) & (dz < (k + 0.85) * rise)
-            group = vertical_pts[band, :2].astype(float)
+            group = vertical_pts[_in_riser_band(dz, k, rise), :2].astype(float)
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
@@ -1051,11 +1053,9 @@ class GeometricDetector:
         its top, the step's nosing, is unseen."""
         edges: list[Edge] = model["edges"]
         up = model["direction"] == "up"
-        heights = [lev.height_m for lev in model["levels"]]
-        ks = model["level_k"]
-        if (len(edges) < 2 and not up) or ks[-1] == 0:
+        rise = _model_rise(model)
+        if rise is None or (len(edges) < 2 and not up):
             return model
-        rise = abs(heights[-1] - heights[0]) / ks[-1]
         if len(edges) < 2 and rise < self.single_step_min_rise_m:
             return model  # an edge no hazard alone (a kerb) is not followed on guesswork
         travel = model["travel"]
@@ -1069,12 +1069,14 @@ class GeometricDetector:
         s = p[:, :2] @ travel.astype(np.float32)
         # Only points beyond the last edge can show the next one.
         keep = (t >= lat_lo) & (t <= lat_hi) & (s >= edges[-1].distance_m)
-        # Row-major grid: the top two rows are the first 2 w points.
-        at_top = np.flatnonzero(keep) < 2 * floor_grid.shape[1]
         s, t, z = s[keep], t[keep], p[keep, 2]
         order = np.argsort(s)
-        s, t, z, at_top = s[order], t[order], z[order], at_top[order]
-        level = heights[0] + (rise if up else -rise) * len(edges)
+        s, t, z = s[order], t[order], z[order]
+        if up:
+            # Row-major grid: the kept points of the top two rows come first.
+            at_top = (np.arange(len(order))
+                      < np.count_nonzero(keep[:2 * floor_grid.shape[1]]))[order]
+        level = model["levels"][0].height_m + (rise if up else -rise) * len(edges)
 
         def in_riser_band(zs: np.ndarray) -> np.ndarray:
             """Heights within the middle of the next riser above the current ``level``."""
@@ -1825,10 +1827,21 @@ def _quantiles(x: np.ndarray, fractions: tuple[float, ...]) -> list[float]:
             for pos, i, j in zip(positions, below, above)]
 
 
+def _median(x: np.ndarray) -> float:
+    """The median of the (N,) values ``x`` (:func:`_quantiles`)."""
+    return _quantiles(x, (0.5,))[0]
+
+
+def _in_riser_band(dz: np.ndarray, k: int, rise: float) -> np.ndarray:
+    """Heights ``dz`` above the floor within the core (``RISER_CORE``) of riser k + 1's
+    band [k R, (k + 1) R]."""
+    return (dz > (k + RISER_CORE[0]) * rise) & (dz < (k + RISER_CORE[1]) * rise)
+
+
 def _median_se(x: np.ndarray) -> tuple[float, float]:
     """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
     sensor noise correlated along image rows)."""
-    return _quantiles(x, (0.5,))[0], 1.25 * float(np.std(x)) / np.sqrt(len(x))
+    return _median(x), 1.25 * float(np.std(x)) / np.sqrt(len(x))
 
 
 def _lateral_range(t: np.ndarray) -> tuple[float, float]:
