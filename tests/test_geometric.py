@@ -221,6 +221,22 @@ def test_riser_running_out_of_the_image_is_not_counted(index):
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
 
 
+@pytest.mark.parametrize("index", [331, 541])
+def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
+    """Benchmark frames (seed 2026): drop-offs 4.1 and 5.4 m away, seen from 0.66 and
+    1.5 m high. Grazing dropouts fray the floor's end, so few of the jumps on the edge
+    line land anywhere; the other jumps off the floor's edge land far below. Down, one
+    step, near its distance (the frayed end is seen short of it), dropping at least the
+    rise ("no step edges" before)."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == 1
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.25)
+    assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond
@@ -364,8 +380,9 @@ def test_far_flight_from_a_low_camera_is_seen_by_its_risers():
 
 def test_far_drop_off_is_down_even_when_its_rise_is_unseen():
     """4 m from a descending flight, only the floor's edge is seen; the rays over it land
-    far below. Each rendering is reported down at the right distance; a riser is given
-    only where the frame shows one, else how deep the drop is at least."""
+    far below. Each rendering is reported down at the right distance (within 0.1 m: the
+    range noise there is 6 cm a pixel); a riser is given only where the frame shows one,
+    else how deep the drop is at least."""
     for serial in (1, 2, 3, 7):
         frame, truth = render_flight("down", D435Sensor(serial=serial), distance_m=4.0,
                                      height_m=1.0, num_steps=8, riser_m=0.18, tread_m=0.28,
@@ -376,7 +393,7 @@ def test_far_drop_off_is_down_even_when_its_rise_is_unseen():
         s = report.stairs
         assert s.num_steps == 1
         assert s.first_step.distance_m == pytest.approx(truth.stairs.first_step.distance_m,
-                                                        abs=0.08)
+                                                        abs=0.1)
         if s.riser_height_m is None:
             assert report.extra["drop_at_least_m"] > GeometricDetector().max_rise_m
             assert s.steps == [] and s.first_step.rise_m is None

@@ -644,8 +644,16 @@ class GeometricDetector:
             if k > 0:
                 z = p[lab == k, 2][keep]
                 nosing_levels.append(Level(*_median_se(z), len(z)))
-            edges.append(Edge(*_median_se(edge_xy[lab == k][keep] @ travel), lateral,
-                              int(keep.sum())))
+            mine = lab == k
+            at = edge_xy[mine] @ travel
+            # Holes in a tread make jumps too, landing on the tread again short of its
+            # edge, and pull the line's window nearer: the edge is where the jumps land a
+            # step or more below, from that window to 0.3 m beyond it.
+            lo, hi = at[keep].min(), at[keep].max()
+            drops = ((p[mine, 2] - beyond_z[mine] >= self.min_rise_m)
+                     & (at >= lo - 0.05) & (at <= hi + 0.3))
+            on = drops if drops.sum() >= self.min_edge_points else keep
+            edges.append(Edge(*_median_se(at[on]), lateral, int(keep.sum())))
         if not edges:
             return None
 
@@ -661,7 +669,12 @@ class GeometricDetector:
                 # one within a step's range (landings far beyond scatter with noise and
                 # tilt); else the best-populated level a step below, where the points
                 # show one.
-                all_drops = floor_z - beyond_z[lab == 0][inliers[0]]
+                landings = floor_z - beyond_z[lab == 0]
+                all_drops = landings[inliers[0]]
+                # Far off, grazing dropouts fray the floor's end: where few of the line's
+                # own jumps land below it, every jump off the floor's edge speaks.
+                if (all_drops >= self.min_rise_m).sum() < 2 * self.min_edge_points:
+                    all_drops = landings
                 all_drops = all_drops[np.isfinite(all_drops)]
                 deep_drop = all_drops > self.max_rise_m
                 drop = all_drops[(all_drops >= self.min_rise_m) & ~deep_drop]
