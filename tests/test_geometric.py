@@ -237,6 +237,18 @@ def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
     assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
 
 
+@pytest.mark.parametrize("index, tolerance_m", [(474, 0.03), (581, 0.05)])
+def test_holes_in_the_floor_do_not_pull_the_drop_off_nearer(index, tolerance_m):
+    """Benchmark frames (seed 2026): drop-offs 2.4 and 2.9 m away. Holes in the floor
+    (dropouts) make jumps that land on the floor again, short of its edge; the edge is
+    where the jumps land a step or more below (5.3 and 10 cm short before)."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=tolerance_m)
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond
