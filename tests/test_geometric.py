@@ -249,6 +249,21 @@ def test_holes_in_the_floor_do_not_pull_the_drop_off_nearer(index, tolerance_m):
         sim.truth.stairs.first_step.distance_m, abs=tolerance_m)
 
 
+@pytest.mark.parametrize("seed, index", [(2026, 350), (4, 97)])
+def test_open_risers_are_followed_by_their_treads(seed, index):
+    """Frames of the benchmark (seed 2026) and training (seed 4) sets: flights up with
+    open risers, 10 and 15 steps from 1.5 and 3.2 m away. Between the treads is air, so
+    the riser bands are empty; each next tread, beginning at its edge, carries the
+    flight on (4 and 6 steps before)."""
+    sim = generate.render_frame(seed, index, "mixed")
+    assert sim.truth.extra["truth"]["build"]["closed_risers"] is False
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+    assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
+                                                        abs=0.015)
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond

@@ -1126,6 +1126,12 @@ class GeometricDetector:
             sb, tb, zb = s[i:j], t[i:j], z[i:j]
             box = in_riser_band(zb) if up else np.abs(zb - level) < max(0.03, 0.25 * rise)
             count = int(box.sum())
+            open_riser = up and count < self.min_extension_points
+            if open_riser:
+                # Open risers: air between the treads. The next tread begins at the edge
+                # (its top, or seen from below its slab's front and underside).
+                box = (zb > level + 0.65 * rise) & (zb < level + 1.15 * rise)
+                count = int(box.sum())
             if count < self.min_extension_points:
                 return None
             if up and np.count_nonzero(at_top[i:j][box]) > self.image_top_share * count:
@@ -1139,7 +1145,8 @@ class GeometricDetector:
                 above = near & (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
                 if above.sum() > 0.3 * count:
                     return None
-            found = median if up else _quantiles(sb[box], (0.95,))[0]
+            found = (_quantiles(sb[box], (0.1,))[0] if open_riser else median if up
+                     else _quantiles(sb[box], (0.95,))[0])
             lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
                 return None
