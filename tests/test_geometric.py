@@ -264,6 +264,26 @@ def test_open_risers_are_followed_by_their_treads(seed, index):
                                                         abs=0.015)
 
 
+@pytest.mark.parametrize("index", [151, 160, 251])
+def test_imu_gravity_off_by_a_degree_is_corrected_by_the_floor(index):
+    """Benchmark scenes (seed 2026) rendered with exact depth, whose IMU gravity is 0.6,
+    0.9 and 1.55 deg off. Without noise to blur it, a level tilted by that splits in the
+    height histogram and the pooled tilt fit corrects only part of it; the floor's own
+    plane corrects the rest (all three were "none" before). The tilt correction matches
+    the IMU's error, and the flight is exact."""
+    sim = generate.render_frame(2026, index, "mixed", sensor="ideal")
+    true_up = -np.asarray(sim.truth.extra["truth"]["gravity_true"])
+    imu_up = -np.asarray(sim.frame.gravity) / np.linalg.norm(sim.frame.gravity)
+    imu_error_deg = np.degrees(np.arccos(np.clip(true_up @ imu_up, -1.0, 1.0)))
+    assert imu_error_deg > 0.5
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["tilt_correction_deg"] == pytest.approx(imu_error_deg, abs=0.1)
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.005)
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond
@@ -601,6 +621,24 @@ def test_quantiles_match_numpy_percentile(n):
     assert _quantiles(x, fractions) == pytest.approx(
         np.percentile(x, [100 * f for f in fractions]), abs=1e-12)
     assert np.isnan(_quantiles(np.zeros(0), (0.5,))[0])
+
+
+def test_plane_slopes_ignore_what_lies_off_the_floor():
+    """A floor tilted 1 deg (slopes 0.015, -0.009), its range noise growing with distance,
+    and a mat 4.5-6 cm thick over its far end, within the 6 cm of the floor's level that
+    are fitted: one fit tilts towards the mat, the refits keep to the floor."""
+    from stairsense.methods.geometric import _plane_slopes
+    rng = np.random.default_rng(5)
+    xy = rng.uniform([0.5, -2.0], [5.0, 2.0], (3000, 2))
+    z = (-1.2 + 0.015 * xy[:, 0] - 0.009 * xy[:, 1]
+         + rng.normal(0.0, 1.0, 3000) * 0.002 * xy[:, 0])
+    mat = xy[:, 0] > 4.3
+    z[mat] += rng.uniform(0.045, 0.06, mat.sum())
+    p = np.column_stack([xy, z])
+    assert _plane_slopes(p, 0.02, rounds=1)[0] > 0.02
+    a, b = _plane_slopes(p, 0.02)
+    assert a == pytest.approx(0.015, abs=0.0015) and b == pytest.approx(-0.009, abs=0.001)
+    assert _plane_slopes(np.column_stack([xy[:, 0], xy[:, 0], z]), 0.02) == (0.0, 0.0)
 
 
 def test_best_comb_finds_the_regular_edges_among_clutter():

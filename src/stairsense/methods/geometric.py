@@ -122,6 +122,7 @@ from stairsense.geometry.stereo import stereo_depth_sigma_m
 from stairsense.methods.base import StageClock, none_report
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
+FLOOR_TILT_MIN_DEG = 0.25  # the floor's own plane corrects the pooled tilt from here
 LEVEL_BIN_M = 0.01
 SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
@@ -266,7 +267,7 @@ class GeometricDetector:
             vertical = valid & (d_xy < float(np.tan(np.radians(self.vertical_slope_deg))) * d_z)
         lap("surfaces")
 
-        levels, level_of, tilt = self._levels(pts, flat, raw)
+        levels, level_of, tilt = self._levels(pts, flat, raw, frame.gravity is not None)
         if not levels:
             return none("no horizontal surfaces")
         floor = self._floor(levels, level_of)
@@ -368,10 +369,12 @@ class GeometricDetector:
         return report
 
     # ------------------------------------------------------------------ levels and floor
-    def _levels(self, pts: np.ndarray, flat: np.ndarray, raw: np.ndarray):
+    def _levels(self, pts: np.ndarray, flat: np.ndarray, raw: np.ndarray,
+                imu_gravity: bool):
         """Levels from the height histogram of flat points (flat judged on the row-averaged
         ``pts``, heights from ``raw``), with a pooled tilt fit (applied
-        to ``pts`` and to the unsmoothed ``raw`` in place); returns (levels sorted by height,
+        to ``pts`` and to the unsmoothed ``raw`` in place; with ``imu_gravity``, gravity
+        from an IMU, refined by the floor's own plane); returns (levels sorted by height,
         (h, w) level index or -1, tilt in degrees)."""
         # Heights from the unsmoothed points: averaging along a row that crosses an oblique
         # edge would make false levels half-way between two treads.
@@ -382,19 +385,45 @@ class GeometricDetector:
         heights = raw.reshape(-1, 3)[idx, 2]
         min_count = max(self.min_level_points, 0.002 * len(idx))
         peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
+        total = np.zeros(2)
+
+        def untilt(a: float, b: float) -> np.ndarray:
+            """Remove the slopes (a, b) from ``pts`` and ``raw``; the new level peaks."""
+            for grid in (pts, raw):
+                grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
+            total[:] += a, b
+            return _histogram_peaks(raw.reshape(-1, 3)[idx, 2], LEVEL_BIN_M, 1.5, min_count,
+                                    0.05)
+
         # Pooled tilt: one (a, b) slope for all levels, removing the IMU's few tenths of a
         # degree (heights of far levels would otherwise drift by ~1 cm per metre). Two
         # slopes: a quarter of the points suffices.
         q = raw.reshape(-1, 3)[idx[::4]]
         a, b = _pooled_tilt(q, _assign(q[:, 2], peaks, self.level_tolerance_m), len(peaks))
-        tilt = float(np.degrees(np.arctan(np.hypot(a, b))))
-        if 0.0 < tilt < 4.0:
-            for grid in (pts, raw):
-                grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
-            heights = raw.reshape(-1, 3)[idx, 2]
-            peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
-        else:
-            tilt = 0.0
+        if 0.0 < np.degrees(np.arctan(np.hypot(a, b))) < 4.0:
+            peaks = untilt(a, b)
+        if imu_gravity and len(peaks):
+            # An IMU's gravity can be a degree off; tilted by that, a level spreads in
+            # height, only its middle is assigned to it and the pooled fit falls short (by
+            # half, on noise-free depth). The floor the camera stands on (of the levels a
+            # camera height below, the one most points in the bottom quarter of the image
+            # lie on), fitted alone as a plane, corrects what remains, where that is
+            # FLOOR_TILT_MIN_DEG or more (less is within the fit's own noise). Without an
+            # IMU, gravity was fitted to these planes already.
+            q = raw.reshape(-1, 3)[idx[::4]]
+            lab = _assign(q[:, 2], peaks, self.level_tolerance_m)
+            lo_h, hi_h = self.camera_height_range_m
+            floor_like = np.append((-peaks >= lo_h) & (-peaks <= hi_h), False)
+            bottom = lab[(idx[::4] >= 0.75 * flat.size) & floor_like[lab]]
+            if len(bottom):
+                floor_z = peaks[np.bincount(bottom).argmax()]
+                near = q[np.abs(q[:, 2] - floor_z) < 0.06]
+                if len(near) >= 50:
+                    a, b = _plane_slopes(near, 0.02)
+                    if FLOOR_TILT_MIN_DEG <= np.degrees(np.arctan(np.hypot(a, b))) < 4.0:
+                        peaks = untilt(a, b)
+        heights = raw.reshape(-1, 3)[idx, 2]
+        tilt = float(np.degrees(np.arctan(np.hypot(*total))))
         lab = _assign(heights, peaks, self.level_tolerance_m)
         on = lab >= 0
         n = len(peaks)
@@ -1393,6 +1422,24 @@ def _assign(z: np.ndarray, peaks: np.ndarray, tol_m: float) -> np.ndarray:
     return nearest
 
 
+def _plane_slopes(p: np.ndarray, inlier_m: float, rounds: int = 3) -> tuple[float, float]:
+    """Slopes (a, b) of the plane z = a x + b y + c through the (N, 3) points ``p``,
+    refitted ``rounds`` times on the points within ``inlier_m`` of the last fit ((0, 0)
+    where they do not span a plane)."""
+    x, y, z = (np.ascontiguousarray(p[:, i], dtype=float) for i in range(3))
+    xs, ys, zs = x, y, z
+    for i in range(rounds):
+        mx, my, mz = xs.mean(), ys.mean(), zs.mean()
+        cx, cy, cz = xs - mx, ys - my, zs - mz
+        cxy = float(cx @ cy)
+        a, b = _normal_slopes(np.array([[cx @ cx, cxy], [cxy, cy @ cy]]),
+                              np.array([cx @ cz, cy @ cz]))
+        if i + 1 < rounds:
+            keep = np.abs(z - mz - a * (x - mx) - b * (y - my)) < inlier_m
+            xs, ys, zs = x[keep], y[keep], z[keep]
+    return a, b
+
+
 def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, float]:
     """Least-squares slopes (a, b) of height on (x, y) shared by all levels, each level
     with its own intercept (within-level centring). ``p`` (N, 3), ``lab`` (N,) levels."""
@@ -1405,13 +1452,18 @@ def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, 
     means = np.stack([np.bincount(lab, q[:, i], minlength=n_levels) / counts
                       for i in range(3)], axis=1)
     c = q - means[lab]
-    a_mat = c[:, :2].T @ c[:, :2]
+    return _normal_slopes(c[:, :2].T @ c[:, :2], c[:, :2].T @ c[:, 2])
+
+
+def _normal_slopes(a_mat: np.ndarray, rhs: np.ndarray) -> tuple[float, float]:
+    """Slopes (a, b) from the 2 x 2 normal equations ``a_mat`` (a, b) = ``rhs`` of centred
+    points; (0, 0) where the points do not span the plane (x, y)."""
     # Its condition number, in closed form (symmetric 2 x 2: the ratio of its eigenvalues).
     half_trace = 0.5 * (a_mat[0, 0] + a_mat[1, 1])
     spread = np.hypot(0.5 * (a_mat[0, 0] - a_mat[1, 1]), a_mat[0, 1])
     if half_trace - spread <= 1e-6 * (half_trace + spread):
         return 0.0, 0.0
-    a, b = np.linalg.solve(a_mat, c[:, :2].T @ c[:, 2])
+    a, b = np.linalg.solve(a_mat, rhs)
     return float(a), float(b)
 
 
