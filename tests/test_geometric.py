@@ -284,6 +284,21 @@ def test_imu_gravity_off_by_a_degree_is_corrected_by_the_floor(index):
                                                          abs=0.005)
 
 
+def test_far_floor_lifted_by_tilt_does_not_pass_for_a_ramp():
+    """Benchmark scene 130 (seed 2026) with exact depth: a flight up 0.32 m ahead of a
+    camera 0.53 m high, its IMU 0.5 deg off. Exact depth reaches the floor 8 m away and more,
+    where the tilt lifts it to the first tread's height; those floor-to-tread transitions
+    made the ramp test (a long run between the floor and the next level) reject the
+    flight, and it was reported down. Only transitions within reach count."""
+    sim = generate.render_frame(2026, 130, "mixed", sensor="ideal")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.03)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.008)
+
+
 def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     """Benchmark frame 225 (seed 2026): a camera 0.45 m high, 1.1 m before the first of
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond

@@ -543,8 +543,12 @@ class GeometricDetector:
                 start = pts[pairs[sel, 4], cols, :2].astype(float)
                 advance = np.hypot(*start.T) - np.hypot(*xy.T)
                 # Where this level runs into the next one up, a riser joins them (no
-                # advance in between); a ramp rises over a long run.
-                direct = advance[pairs[sel, 3] == b] if kb == ka + 1 else advance[:0]
+                # advance in between); a ramp rises over a long run. Only where the next
+                # level starts within reach: far off, a few tenths of a degree of tilt lift
+                # the floor to a low tread's height.
+                reach = np.hypot(*start.T) < self.max_distance_m
+                direct = (advance[(pairs[sel, 3] == b) & reach] if kb == ka + 1
+                          else advance[:0])
                 if (len(direct) >= self.min_edge_points
                         and _median(direct) > self.max_riser_advance_m):
                     break
