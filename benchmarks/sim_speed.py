@@ -3,7 +3,7 @@
     OMP_NUM_THREADS=1 taskset -c 1 python benchmarks/sim_speed.py [--n 80] [--camera d435-640x480]
 
 Stages: scene (procedural meshes, materials), render (ray cast, shading), sensor (D435
-model), truth (labels, edges, boxes), write (five files per frame, PNG compression 1).
+model), truth (labels, edges, boxes), write (five files per frame, OpenCV's default PNG settings).
 """
 
 from __future__ import annotations

@@ -20,8 +20,8 @@ def write_sim_frame(out_dir: Path, stem: str, sim: SimFrame) -> None:
     write_depth_png(out_dir / f"{stem}{DEPTH_SUFFIX}", frame.depth_m, frame.intrinsics.depth_scale)
     write_color(out_dir / f"{stem}.color.png", frame.color)
     write_camera(out_dir / f"{stem}.camera.json", frame.intrinsics)
-    cv2.imwrite(str(out_dir / f"{stem}.labels.png"), sim.labels,
-                (cv2.IMWRITE_PNG_COMPRESSION, 1))
+    # OpenCV's default PNG settings: faster and smaller than compression level 1 here.
+    cv2.imwrite(str(out_dir / f"{stem}.labels.png"), sim.labels)
     truth = sim.truth.to_dict()
     truth["source"] = f"{stem}{DEPTH_SUFFIX}"
     (out_dir / f"{stem}{TRUTH_SUFFIX}").write_text(json.dumps(truth, indent=1) + "\n")
