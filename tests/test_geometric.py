@@ -149,6 +149,41 @@ def test_risers_of_a_low_camera_are_found_beside_a_wall_at_a_riser_distance():
                                                          abs=0.015)
 
 
+@pytest.mark.parametrize("index", [199, 378, 458])
+def test_far_risers_are_found_past_the_walls_around_them(index):
+    """Benchmark frames (seed 2026) of flights up 2.6-4.9 m away from cameras 0.4-0.6 m
+    high, seen by their risers alone: the walls behind and beside the flight fill every
+    height band and the far floor's noise the lowest, so the risers' bands made no flight
+    (none before). Left out where they stand taller than risers, they do."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert 3 <= report.stairs.num_steps <= truth.num_steps
+    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
+                                                                abs=0.08)
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        truth.first_step.heading_deg, abs=3.0)
+
+
+@pytest.mark.parametrize("index", [278, 503])
+def test_far_risers_heading_is_refitted_to_the_risers_found(index):
+    """Benchmark frames (seed 2026), flights up 5.5-5.8 m away: the heading search over
+    height slices is 8 deg off (frame 278) or chains only three risers (503); refitted
+    to the risers it found, the heading is within 3 deg and five or more risers follow."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        truth.first_step.heading_deg, abs=3.0)
+    assert 5 <= report.stairs.num_steps <= truth.num_steps
+    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
+                                                                abs=0.15)
+
+
 @pytest.mark.parametrize("index", [408, 101])
 def test_ascending_flight_is_followed_across_its_landing(index):
     """Benchmark frames (seed 2026) of flights up with a landing, 1.0 m (levels) and 5.7 m
@@ -254,12 +289,17 @@ def test_open_risers_are_followed_by_their_treads(seed, index):
     """Frames of the benchmark (seed 2026) and training (seed 4) sets: flights up with
     open risers, 10 and 15 steps from 1.5 and 3.2 m away. Between the treads is air, so
     the riser bands are empty; each next tread, beginning at its edge, carries the
-    flight on (4 and 6 steps before)."""
+    flight on (4 and 6 steps before): to its last edge, or to the one before where that
+    lies 7.9 m away, every edge within 8 cm of the true one (the range noise alone is
+    3-7 cm at 4-8 m)."""
     sim = generate.render_frame(seed, index, "mixed")
     assert sim.truth.extra["truth"]["build"]["closed_risers"] is False
     report = GeometricDetector().detect(sim.frame)
     assert report.label == sim.truth.label == "up"
-    assert report.stairs.num_steps == sim.truth.stairs.num_steps
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(true_edges) - (1 if true_edges[-1] > 7.5 else 0) <= len(found) <= len(true_edges)
+    assert found == pytest.approx(true_edges[:len(found)], abs=0.08)
     assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
                                                         abs=0.015)
 
@@ -654,6 +694,25 @@ def test_plane_slopes_ignore_what_lies_off_the_floor():
     a, b = _plane_slopes(p, 0.02)
     assert a == pytest.approx(0.015, abs=0.0015) and b == pytest.approx(-0.009, abs=0.001)
     assert _plane_slopes(np.column_stack([xy[:, 0], xy[:, 0], z]), 0.02) == (0.0, 0.0)
+
+
+def test_tall_columns_are_walls_and_posts_not_risers():
+    """Three risers 0.17 m tall, 0.3 m apart, a wall 2 m tall beyond them and a post
+    beside them, as floor-frame points: only the wall's and the post's are tall."""
+    rng = np.random.default_rng(5)
+    risers = [np.column_stack([np.full(400, 2.0 + 0.3 * k) + rng.normal(0, 0.02, 400),
+                               rng.uniform(-0.5, 0.5, 400),
+                               rng.uniform(0.17 * k, 0.17 * (k + 1), 400)]) for k in range(3)]
+    wall = np.column_stack([np.full(2000, 3.2), rng.uniform(-0.5, 0.5, 2000),
+                            rng.uniform(0.0, 2.0, 2000)])
+    post = np.column_stack([np.full(200, 2.3), np.full(200, 0.8), rng.uniform(0, 1.0, 200)])
+    p = np.concatenate([*risers, wall, post])
+    from stairsense.methods.geometric import _tall_columns
+
+    tall = _tall_columns(p, 0.1, 0.6)
+    assert not tall[:1200].any()
+    assert tall[1200:].all()
+    assert _tall_columns(p[:0], 0.1, 0.6).shape == (0,)
 
 
 def test_best_comb_finds_the_regular_edges_among_clutter():

@@ -128,6 +128,10 @@ SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
 # in the rest).
 RISER_CORE = (0.15, 0.85)
+# Non-flat points in one floor cell spanning more height than three risers (with noise)
+# belong to a wall, a post or a person, not to a riser.
+TALL_CELL_M = 0.1
+TALL_SPAN_M = 0.6
 
 
 @dataclass
@@ -765,7 +769,9 @@ class GeometricDetector:
         into such bands (their outer 15 % left out: nosings and treads lie there); the R
         whose bands each pile up at one distance, one run further per band, from the
         floor up, wins. Points pile up along the travel direction found by the Hough
-        search over 8 cm height slices. ``fx``: the focal length (px), for the noise.
+        search over 8 cm height slices, refitted to the risers found; points in floor
+        cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
+        ``fx``: the focal length (px), for the noise.
         The flight is then followed over ``pts`` (:meth:`_extend`). None without at
         least three risers."""
         p = pts[steep]
@@ -776,6 +782,10 @@ class GeometricDetector:
         # One point per 3 cm voxel: near things (a post, a wall beside the camera) have
         # many more pixels per square metre than the far risers; surface counts, not pixels.
         p = voxel_downsample(p, 0.03).astype(float)
+        # Walls (behind the flight, beside it), posts and people stand many rises tall
+        # where a riser stands one: left out, they neither mislead the heading nor weigh
+        # against the risers' bands.
+        p = p[~_tall_columns(p, TALL_CELL_M, TALL_SPAN_M)]
         if len(p) < 20 * self.min_edge_points:
             return None
         dz = p[:, 2] - floor.height_m
@@ -798,17 +808,36 @@ class GeometricDetector:
             return None
         travel = lines[0] if lines[0][0] > 0 else -lines[0]
         s = p[:, :2] @ travel
+
+        def finer(best, s: np.ndarray):
+            """The best of the rises 2.5 mm apart around ``best``'s (distances ``s``)."""
+            if best is None:
+                return None
+            fine = np.arange(best[1] - 0.0075, best[1] + 0.0076, 0.0025)
+            return self._best_riser_bands(fine[(fine >= self.search_run_min_rise_m)
+                                               & (fine <= self.max_rise_m)], dz, s, tol)
+
         # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
         # Rises 1 cm apart, then 2.5 mm apart around the best.
-        best = self._best_riser_bands(np.arange(self.search_run_min_rise_m,
-                                                self.max_rise_m + 1e-9, 0.01), dz, s, tol)
-        if best is not None:
-            fine = np.arange(best[1] - 0.0075, best[1] + 0.0076, 0.0025)
-            best = self._best_riser_bands(fine[(fine >= self.search_run_min_rise_m)
-                                               & (fine <= self.max_rise_m)], dz, s, tol)
+        best = finer(self._best_riser_bands(np.arange(self.search_run_min_rise_m,
+                                                      self.max_rise_m + 1e-9, 0.01), dz, s, tol), s)
         if best is None:
             return None
+        # The search's heading is coarse (few points per slice, smeared by the range
+        # noise): refitted to the risers found, one line each, then their bands again.
         _, rise, n, modes = best
+        risers = [p[_in_riser_band(dz, k, rise) & (np.abs(s - mode) <= 1.5 * tol), :2]
+                  for k, mode in enumerate(modes)]
+        heading = _heading_deg(travel)
+        lines = _edge_lines([g for g in risers if len(g) >= self.min_edge_points],
+                            window_m=tol, angles_deg=(heading - 10.0, heading + 10.0))
+        if lines is not None:
+            travel = lines[0] if lines[0][0] > 0 else -lines[0]
+            s = p[:, :2] @ travel
+            best = finer(best, s)
+            if best is None:
+                return None
+            _, rise, n, modes = best
         side = np.array([-travel[1], travel[0]])
         t = p[:, :2] @ side
         edges, levels = [], [floor]
@@ -1599,6 +1628,22 @@ def _norm_xy(v: np.ndarray) -> np.ndarray:
     """(...) horizontal length of (..., 3) floor-frame vectors (``np.hypot`` is several
     times slower on large float32 grids)."""
     return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
+
+
+def _tall_columns(p: np.ndarray, cell_m: float, min_span_m: float) -> np.ndarray:
+    """(N,) bool: the (N, 3) floor-frame points whose square floor cell (side ``cell_m``)
+    holds points spanning more than ``min_span_m`` in height."""
+    if not len(p):
+        return np.zeros(0, dtype=bool)
+    cells = np.floor(p[:, :2] / cell_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    _, inverse = np.unique(cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1],
+                           return_inverse=True)
+    top = np.full(inverse.max() + 1, -np.inf)
+    bottom = np.full(inverse.max() + 1, np.inf)
+    np.maximum.at(top, inverse, p[:, 2])
+    np.minimum.at(bottom, inverse, p[:, 2])
+    return (top - bottom)[inverse] > min_span_m
 
 
 def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
