@@ -256,6 +256,30 @@ def test_riser_running_out_of_the_image_is_not_counted(index):
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
 
 
+@pytest.mark.parametrize("index", [126, 369, 547])
+def test_lower_nosings_are_found_where_the_treads_beyond_close_in(index):
+    """Benchmark frames (seed 2026) of flights down 0.8-1.0 m away (flared, straight,
+    spiral; 6, 10 and 5 steps): down the flight less and less of each lower tread hides
+    behind the nosing before it, so its jump falls short of a tenth of the range; where
+    it stands out of the noise it counts, and every step is found (1, 7 and 1 before)."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.012)
+
+
+def test_grazing_floor_beyond_a_far_kerb_makes_no_nosings():
+    """Benchmark frame 129 (seed 2026): a kerb down 4.2 m away; the lower floor beyond
+    it, seen at a grazing angle, advances by 0.2-0.5 m from row to row with the noise
+    (a looser rule for short jumps, four sigmas at any range, made a second nosing of
+    it): it stays a kerb."""
+    sim = generate.render_frame(2026, 129, "mixed")
+    assert sim.truth.extra["truth"]["family"] == "kerb"
+    assert GeometricDetector().detect(sim.frame).label == "none"
+
+
 @pytest.mark.parametrize("index", [331, 541])
 def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
     """Benchmark frames (seed 2026): drop-offs 4.1 and 5.4 m away, seen from 0.66 and

@@ -128,6 +128,7 @@ SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
 # in the rest).
 RISER_CORE = (0.15, 0.85)
+LOOSE_JUMP_RANGE_M = 3.0  # nosing jumps short of 10 % of the range count up to here
 # Non-flat points in one floor cell spanning more height than three risers (with noise)
 # belong to a wall, a post or a person, not to a riser.
 TALL_CELL_M = 0.1
@@ -296,7 +297,8 @@ class GeometricDetector:
                 models.append(model)
                 if model is not None and direction == "up":
                     models.append(self._from_floor_around(model, levels, counts, start))
-        jumps = _occluding_jumps(pts, horizontal)  # the tilt fit changed heights only
+        # (The tilt fit changed heights only.)
+        jumps = _occluding_jumps(pts, horizontal, sigma_xy, raw)
         # Drops along image rows, for turned second legs: computed once, where needed.
         sideways = functools.cache(lambda: _sideways_drops(raw, flat))
         models.append(self._nosing_flight(raw, raw, sideways, pts, jumps, levels, floor,
@@ -648,10 +650,14 @@ class GeometricDetector:
         ``sideways``: a callable giving the frame's drops along image rows, for a turned
         second leg (:meth:`_turned_leg_down`)."""
         floor_z = levels[floor].height_m
-        rows, cols = jumps
+        rows, cols, strict = jumps
         p = grid[rows + 2, cols].astype(float)  # the near sides: they find the lines
         depth_below = floor_z - p[:, 2]
-        keep = (depth_below > -0.03) & (depth_below < 2.6)
+        # Down a flight the nosings close in on the treads beyond them (less of each
+        # lower tread is hidden): their jumps need only stand out of the noise. At the
+        # floor's own height, a grazing floor's rows would pass for such jumps.
+        keep = ((depth_below > -0.03) & (depth_below < 2.6)
+                & (strict | (depth_below > 0.5 * self.min_rise_m)))
         rows, cols, p, depth_below = rows[keep], cols[keep], p[keep], depth_below[keep]
         edge_xy = _edge_before_jump(grid, rows, cols, p)  # where the edges are
         beyond_z = raw[rows, cols, 2].astype(float)  # what each jump lands on
@@ -1646,16 +1652,34 @@ def _tall_columns(p: np.ndarray, cell_m: float, min_span_m: float) -> np.ndarray
     return (top - bottom)[inverse] > min_span_m
 
 
-def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray, sigma_xy: np.ndarray,
+                     raw: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(rows, cols) of the far side of every jump away in range, walking up each image
     column of the (h, w, 3) floor-frame grid (``horizontal``: its (h, w) horizontal ranges,
-    :func:`_norm_xy`), onto something lower; the near side is two rows below (two rows
-    apart, so that a flying pixel in the jump does not split it)."""
+    :func:`_norm_xy`; ``sigma_xy``: their noise), onto something lower; the near side is
+    two rows below (two rows apart, so that a flying pixel in the jump does not split it).
+    A jump is at least 6 cm and six sigmas; ``strict`` (per jump) marks those also 10 %
+    of the range, more than a grazing floor's own rows advance. Jumps short of that must
+    be jumps in the unsmoothed grid ``raw`` too (averaged along rows, a foreground
+    object's outline makes small false ones), twice the advance of the two rows before
+    (a surface seen at a grazing angle advances by as much from row to row) and within
+    LOOSE_JUMP_RANGE_M (beyond, a grazing floor's noise alone makes such jumps)."""
     near, far = horizontal[2:], horizontal[:-2]
     with np.errstate(invalid="ignore"):
-        jump = ((far - near > np.maximum(0.06, 0.1 * near))
-                & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03))
-    return np.nonzero(jump)
+        advance = far - near
+        least = np.maximum(0.06, np.minimum(0.1 * near, 6.0 * sigma_xy[2:]))
+        jump = (advance > least) & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03)
+        rows, cols = np.nonzero(jump)
+        strict = advance[rows, cols] > 0.1 * near[rows, cols]
+        loose = np.flatnonzero(~strict)
+        r, c = rows[loose], cols[loose]
+        raw_advance = _norm_xy(raw[r, c]) - _norm_xy(raw[r + 2, c])
+        before = horizontal[r + 2, c] - horizontal[np.minimum(r + 4, len(pts) - 1), c]
+        unseen = ~((raw_advance > least[r, c]) & (raw[r, c, 2] < raw[r + 2, c, 2] - 0.03)
+                   & (advance[r, c] > 2.0 * before) & (r + 4 < len(pts))
+                   & (near[r, c] < LOOSE_JUMP_RANGE_M))
+    drop = loose[unseen]
+    return np.delete(rows, drop), np.delete(cols, drop), np.delete(strict, drop)
 
 
 def _sideways_drops(grid: np.ndarray, flat: np.ndarray) -> np.ndarray:
