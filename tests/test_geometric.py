@@ -586,6 +586,18 @@ def test_ramps_are_no_steps(seed, index):
     assert report.label == "none", report.stairs
 
 
+def test_box_top_seen_over_its_front_is_not_the_floor():
+    """A negatives frame (seed 99, frame 121): two boxes 1.05 m tall fill the bottom of the
+    view of a camera 1.27 m high, their tops met first in most image columns; taken for
+    the floor (a camera 0.22 m high), the real floor beyond made a drop-off. Only columns
+    where a level is met before the boxes' fronts vote: the floor, and no stairs."""
+    sim = generate.render_frame(99, 121, "negatives")
+    assert sim.truth.label == "none"
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "none", report.stairs
+    assert report.camera_height_m == pytest.approx(sim.truth.camera_height_m, abs=0.03)
+
+
 def _plane_depth(normal_cam, offset_m, intrinsics=CAM) -> np.ndarray:
     """z-depth of the plane n . p = offset seen by the camera (NaN where not in front)."""
     u = (np.arange(intrinsics.width) - intrinsics.cx) / intrinsics.fx

@@ -133,6 +133,9 @@ LOOSE_JUMP_RANGE_M = 3.0  # nosing jumps short of 10 % of the range count up to 
 # belong to a wall, a post or a person, not to a riser.
 TALL_CELL_M = 0.1
 TALL_SPAN_M = 0.6
+# A level met above this share of an image column's rows of other surfaces is seen over
+# something (a table's front), not stood on.
+FLOOR_SEEN_OVER = 0.05
 
 
 @dataclass
@@ -275,7 +278,7 @@ class GeometricDetector:
         levels, level_of, tilt = self._levels(pts, flat, raw, frame.gravity is not None)
         if not levels:
             return none("no horizontal surfaces")
-        floor = self._floor(levels, level_of)
+        floor = self._floor(levels, level_of, valid)
         if floor is None:
             return none("no floor 0.15-2.2 m below the camera")
         camera_height = -levels[floor].height_m
@@ -446,9 +449,13 @@ class GeometricDetector:
         level_of.reshape(-1)[idx[on]] = remap[lab_on]
         return levels, level_of, tilt
 
-    def _floor(self, levels: list[Level], level_of: np.ndarray) -> int | None:
+    def _floor(self, levels: list[Level], level_of: np.ndarray,
+               valid: np.ndarray) -> int | None:
         """The level the camera stands on: of the levels a plausible camera height below
-        the camera, the one met first (lowest in the image) in most image columns."""
+        the camera, the one met first (lowest in the image) in most image columns, counting
+        only columns where it is met before ``FLOOR_SEEN_OVER`` of the grid's rows of
+        valid points on no level (``level_of`` -1): a table's or a box's top seen over
+        its front, the camera not on it (all columns where none is met so)."""
         lo, hi = self.camera_height_range_m
         ok = np.array([lo <= -lev.height_m <= hi and lev.count >= self.min_level_points
                        for lev in levels])
@@ -459,6 +466,10 @@ class GeometricDetector:
         has = lab >= 0
         first_row = np.argmax(has, axis=0)
         cols = np.flatnonzero(has.any(axis=0))
+        off_level = np.cumsum(valid[::-1] & (level_of[::-1] < 0), axis=0)
+        at_feet = cols[off_level[first_row[cols], cols] <= FLOOR_SEEN_OVER * len(lab)]
+        if len(at_feet):
+            cols = at_feet
         votes = np.bincount(lab[first_row[cols], cols], minlength=len(levels))
         return int(np.argmax(votes))
 
