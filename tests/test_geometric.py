@@ -586,6 +586,40 @@ def test_ramps_are_no_steps(seed, index):
     assert report.label == "none", report.stairs
 
 
+def test_far_ramp_is_no_flight_of_risers():
+    """A negatives frame (seed 99, frame 25): a ramp 3.3-4.2 m ahead of a camera 0.97 m
+    high. The noise leaves a few of its points too steep to be flat, evenly up the slope,
+    so that their height bands step one run further each like risers (a flight up at
+    0.999). At a riser's distance in its band nearly every point of real risers is steep
+    (69 % or more on bench600's flights found by their risers), of this ramp 20 %."""
+    sim = generate.render_frame(99, 25, "negatives")
+    assert sim.truth.extra["truth"]["family"] == "ramp" and sim.truth.label == "none"
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "none", report.stairs
+
+
+def test_riser_steep_share_tells_risers_from_a_slope():
+    """Floor-frame grids: three vertical risers 0.17 m tall, 0.3 m apart, 3 m away, all
+    their points steep; a 10 deg slope over the same heights with every fifth point steep.
+    The risers' share is 1, the slope's 0.2."""
+    from stairsense.methods.geometric import _riser_steep_share
+
+    z = np.linspace(0.0, 0.51, 60)[:, None] * np.ones((1, 40))
+    lateral = np.linspace(-0.5, 0.5, 40)[None, :] * np.ones((60, 1))
+    risers_x = 3.0 + 0.3 * np.floor(z / 0.17)
+    slope_x = 3.0 + z / np.tan(np.radians(10.0))
+    travel = np.array([1.0, 0.0])
+    modes = 3.0 + 0.3 * np.arange(3)
+    risers = np.stack([risers_x, lateral, z], axis=-1)
+    assert _riser_steep_share(risers, np.ones(z.shape, bool), 0.0, travel, 0.17, modes,
+                              0.05) == 1.0
+    slope = np.stack([slope_x, lateral, z], axis=-1)
+    every_fifth = (np.arange(z.size) % 5 == 0).reshape(z.shape)
+    slope_modes = 3.0 + 0.17 * (np.arange(3) + 0.5) / np.tan(np.radians(10.0))
+    assert _riser_steep_share(slope, every_fifth, 0.0, travel, 0.17, slope_modes,
+                              0.05) == pytest.approx(0.2, abs=0.05)
+
+
 def test_box_top_seen_over_its_front_is_not_the_floor():
     """A negatives frame (seed 99, frame 121): two boxes 1.05 m tall fill the bottom of the
     view of a camera 1.27 m high, their tops met first in most image columns; taken for

@@ -136,6 +136,8 @@ TALL_SPAN_M = 0.6
 # A level met above this share of an image column's rows of other surfaces is seen over
 # something (a table's front), not stood on.
 FLOOR_SEEN_OVER = 0.05
+# Most points where a riser stands must be steep (not flat): see _riser_steep_share.
+MIN_RISER_STEEP_SHARE = 0.5
 
 
 @dataclass
@@ -855,6 +857,9 @@ class GeometricDetector:
             if best is None:
                 return None
             _, rise, n, modes = best
+        if (_riser_steep_share(pts, steep, floor.height_m, travel, rise, modes, tol)
+                < MIN_RISER_STEEP_SHARE):
+            return None
         side = np.array([-travel[1], travel[0]])
         t = p[:, :2] @ side
         edges, levels = [], [floor]
@@ -1986,6 +1991,27 @@ def _quantiles(x: np.ndarray, fractions: tuple[float, ...]) -> list[float]:
 def _median(x: np.ndarray) -> float:
     """The median of the (N,) values ``x`` (:func:`_quantiles`)."""
     return _quantiles(x, (0.5,))[0]
+
+
+def _riser_steep_share(grid: np.ndarray, steep: np.ndarray, floor_z: float,
+                       travel: np.ndarray, rise: float, modes: np.ndarray,
+                       tol: float) -> float:
+    """The median over risers (at distances ``modes`` along ``travel``, rise ``rise``) of
+    the share of ``steep`` points among the valid ones of the (h, w, 3) floor-frame
+    ``grid`` within ``tol`` of each riser's distance and in the core of its height band
+    above ``floor_z``. Risers are vertical: nearly all of their points are too steep to be
+    flat. On a slope, the points there are mostly flat (its steep ones are the noise),
+    however regular its height bands."""
+    valid = np.isfinite(grid[..., 2])
+    dz = grid[..., 2][valid] - floor_z
+    s = grid[..., :2][valid] @ travel
+    is_steep = steep[valid]
+    shares = []
+    for k, mode in enumerate(modes):
+        on = _in_riser_band(dz, k, rise) & (np.abs(s - mode) <= tol)
+        if on.any():
+            shares.append(is_steep[on].mean())
+    return float(np.median(shares)) if shares else 0.0
 
 
 def _in_riser_band(dz: np.ndarray, k: int, rise: float) -> np.ndarray:
