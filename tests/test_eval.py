@@ -4,6 +4,7 @@ tables, the benchmark's parts, and ``stairsense eval`` / ``bench`` end to end.""
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -95,6 +96,23 @@ def test_geometry_errors_on_stairs_of_the_right_direction():
         assert g["by_direction"][direction]["riser_height_cm"]["frames"] == 1
         assert g["by_direction"][direction]["riser_height_cm"]["mae"] == pytest.approx(1.0)
     assert g["num_steps_exact"] == {"frames": 2, "fraction": 0.5}
+
+
+def test_uncertainty_coverage_counts_errors_within_the_reported_stds():
+    """Riser errors of 1 cm (up) and 1 cm (down) against stds of 2 cm and 0.6 cm: one
+    within one std, both within two; tread: one error of 2 cm against 0.5 cm, within
+    neither; a report without a std is not scored."""
+    def with_stds(report, **stds):
+        return replace(report, stairs=replace(report.stairs, **stds))
+
+    (up, up_truth), (down, down_truth), false_alarm = PAIRS
+    pairs = [(with_stds(up, riser_height_std_m=0.02, tread_depth_std_m=0.005), up_truth),
+             (with_stds(down, riser_height_std_m=0.006), down_truth), false_alarm]
+    u = metrics.geometry_errors(pairs)["uncertainty"]
+    assert u["riser_height"] == {"frames": 2, "within_one_std": 0.5, "within_two_std": 1.0}
+    assert u["tread_depth"] == {"frames": 1, "within_one_std": 0.0, "within_two_std": 0.0}
+    assert metrics.geometry_errors(PAIRS)["uncertainty"]["riser_height"] == {
+        "frames": 0, "within_one_std": None, "within_two_std": None}
 
 
 def test_geometry_skips_what_a_classifier_does_not_report():

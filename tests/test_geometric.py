@@ -4,6 +4,7 @@ frames and the real recordings in ../shared/realdata."""
 from __future__ import annotations
 
 import glob
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -85,6 +86,24 @@ def test_confidence_calibration_changes_confidence_not_the_report():
     evidence = np.log(plain.confidence / (1.0 - plain.confidence))
     assert raised.confidence == pytest.approx(1.0 / (1.0 + np.exp(-(evidence + 2.0))))
     assert raised.stairs == plain.stairs
+
+
+def test_uncertainty_model_widens_the_stds_not_the_report():
+    """The std model: riser std hypot(scale * se, per_m * first-step distance), tread std
+    hypot(scale * se, floor); the fitted standard errors are the identity model's stds."""
+    frame, _ = render_flight("up", D435Sensor(serial=5))
+    identity = {"rise_std_scale": 1.0, "rise_std_per_m": 0.0, "run_std_scale": 1.0,
+                "run_std_floor_m": 0.0}
+    plain = GeometricDetector(**identity).detect(frame).stairs
+    wide = GeometricDetector(**{**identity, "rise_std_scale": 2.0, "rise_std_per_m": 0.01,
+                                "run_std_scale": 3.0, "run_std_floor_m": 0.004}
+                             ).detect(frame).stairs
+    assert wide.riser_height_std_m == pytest.approx(np.hypot(
+        2.0 * plain.riser_height_std_m, 0.01 * plain.first_step.distance_m))
+    assert wide.tread_depth_std_m == pytest.approx(np.hypot(3.0 * plain.tread_depth_std_m,
+                                                            0.004))
+    assert replace(wide, riser_height_std_m=None, tread_depth_std_m=None) == replace(
+        plain, riser_height_std_m=None, tread_depth_std_m=None)
 
 
 def test_open_risers_first_step_is_the_first_nosing():

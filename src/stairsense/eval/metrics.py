@@ -174,12 +174,39 @@ def _abs_errors(matched: Sequence[tuple[StairModel, StairModel]],
     return errors
 
 
+# Quantities whose reported one-sigma uncertainty is scored: name -> (value, its std).
+UNCERTAINTIES: dict[str, tuple[Callable[[StairModel], float | None],
+                               Callable[[StairModel], float | None]]] = {
+    "riser_height": (lambda s: s.riser_height_m, lambda s: s.riser_height_std_m),
+    "tread_depth": (lambda s: s.tread_depth_m, lambda s: s.tread_depth_std_m),
+}
+
+
+def uncertainty_coverage(matched: Sequence[tuple[StairModel, StairModel]],
+                         value_of: Callable[[StairModel], float | None],
+                         std_of: Callable[[StairModel], float | None]) -> dict:
+    """How honest a reported standard deviation is: over the (predicted, true) models
+    where the prediction gives the value and a positive std and the truth the value, the
+    fractions of errors within one and two stds (about 0.683 and 0.954 for honest
+    Gaussian errors; far less for stds that leave errors out)."""
+    z = []
+    for predicted, truth in matched:
+        p, sd, t = value_of(predicted), std_of(predicted), value_of(truth)
+        if p is not None and t is not None and sd is not None and sd > 0:
+            z.append(abs(p - t) / sd)
+    z_abs = np.asarray(z, dtype=float)
+    return {"frames": len(z_abs),
+            "within_one_std": _ratio(np.count_nonzero(z_abs <= 1.0), len(z_abs)),
+            "within_two_std": _ratio(np.count_nonzero(z_abs <= 2.0), len(z_abs))}
+
+
 def geometry_errors(pairs: Sequence[Pair]) -> dict:
     """Absolute errors of the stair model on frames where truth and prediction are stairs
     of the same direction (``frames``): per quantity of :data:`GEOMETRY_ERRORS` (each on
     the frames where both values are known), the first-step distance again on stairs at
-    most :data:`NEAR_DISTANCE_M` away, the riser height per direction, and the fraction
-    of frames with the exact step count."""
+    most :data:`NEAR_DISTANCE_M` away, the riser height per direction, the fraction
+    of frames with the exact step count, and the coverage of the reported stds
+    (:func:`uncertainty_coverage`, per quantity of :data:`UNCERTAINTIES`)."""
     matched = [(p.stairs, t.stairs) for p, t in pairs
                if t.stairs is not None and p.label == t.label]
     errors = {name: error_stats(_abs_errors(matched, value_of, scale))
@@ -197,7 +224,9 @@ def geometry_errors(pairs: Sequence[Pair]) -> dict:
     return {"frames": len(matched), **errors, "by_direction": by_direction,
             "num_steps_exact": {"frames": len(counted),
                                 "fraction": _ratio(sum(p == t for p, t in counted),
-                                                   len(counted))}}
+                                                   len(counted))},
+            "uncertainty": {name: uncertainty_coverage(matched, value_of, std_of)
+                            for name, (value_of, std_of) in UNCERTAINTIES.items()}}
 
 
 def calibration(pairs: Sequence[Pair], n_bins: int = CALIBRATION_BINS) -> dict:

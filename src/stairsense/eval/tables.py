@@ -70,6 +70,10 @@ def metric_rows(metrics: Mapping) -> list[tuple[str, str]]:
         for key, stats in block.items():
             rows += _error_rows(stats, key, direction)
     rows.append(("step count exact", percent(g["num_steps_exact"]["fraction"])))
+    for name, cover in g["uncertainty"].items():
+        label = f"{name.replace('_', ' ')} error within 1 / 2 reported std (honest: 68 / 95 %)"
+        within = f"{percent(cover['within_one_std'])} / {percent(cover['within_two_std'])}"
+        rows.append((label, within))
     rows.append(("expected calibration error",
                  number(metrics["calibration"]["expected_calibration_error"], 3)))
     for stage, timing in metrics["latency_ms"].items():

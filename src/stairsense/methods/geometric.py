@@ -185,8 +185,10 @@ class GeometricDetector:
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.551,
-                 confidence_offset: float = 0.549):
+                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.208,
+                 confidence_offset: float = 1.348, rise_std_scale: float = 1.8,
+                 rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
+                 run_std_floor_m: float = 0.0055):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
         self.smooth_px = smooth_px
@@ -215,6 +217,10 @@ class GeometricDetector:
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.max_landing_m = max_landing_m
+        self.rise_std_scale = rise_std_scale
+        self.rise_std_per_m = rise_std_per_m
+        self.run_std_scale = run_std_scale
+        self.run_std_floor_m = run_std_floor_m
         self.search_run_min_rise_m = search_run_min_rise_m
         self.step_rule_range_m = tuple(step_rule_range_m)
         self.min_extension_points = min_extension_points
@@ -1338,9 +1344,11 @@ class GeometricDetector:
                           edge_distance_m=float(edges[i].distance_m)) for i in range(n)]
             stairs = StairModel(
                 direction=direction, num_steps=n, riser_height_m=float(rise),
-                riser_height_std_m=float(rise_se),
+                riser_height_std_m=float(np.hypot(self.rise_std_scale * rise_se,
+                                                  self.rise_std_per_m * edges[0].distance_m)),
                 tread_depth_m=None if run is None else float(run),
-                tread_depth_std_m=None if run_se is None else float(run_se),
+                tread_depth_std_m=None if run_se is None else float(
+                    np.hypot(self.run_std_scale * run_se, self.run_std_floor_m)),
                 # The floor's drop-off can run on past a descending flight (a gallery's
                 # edge): the edges below it give the flight's width.
                 width_m=float(max(widths[1:] if direction == "down" and n >= 2 else widths)),
