@@ -187,6 +187,25 @@ def test_far_risers_are_found_past_the_walls_around_them(index):
         truth.first_step.heading_deg, abs=3.0)
 
 
+@pytest.mark.parametrize("seed,index,preset", [(2026, 566, "mixed"), (77, 82, "obstacles")])
+def test_risers_outnumbering_a_share_of_the_noise_in_their_bands_are_a_flight(seed, index,
+                                                                              preset):
+    """An L-shaped flight 3.9 m ahead with a pot on it, seen by its risers (benchmark frame
+    566), and one 1.3 m ahead behind a person and a pot (obstacles frame 82): the floor's
+    noise in the lowest band
+    and the range noise spread their bands, whose points outside the risers outnumbered
+    twice those on them. A share of 0.3 of them is enough (the rise is still chosen by
+    the stricter score); the flight is up at the true rise and run."""
+    sim = generate.render_frame(seed, index, preset)
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert report.stairs.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.03)
+    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
+                                                                abs=0.15)
+
+
 @pytest.mark.parametrize("index", [278, 503])
 def test_far_risers_heading_is_refitted_to_the_risers_found(index):
     """Benchmark frames (seed 2026), flights up 5.5-5.8 m away: the heading search over

@@ -138,6 +138,7 @@ TALL_SPAN_M = 0.6
 FLOOR_SEEN_OVER = 0.05
 # Most points where a riser stands must be steep (not flat): see _riser_steep_share.
 MIN_RISER_STEEP_SHARE = 0.5
+RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
 
 
 @dataclass
@@ -903,7 +904,8 @@ class GeometricDetector:
         """Of the candidate ``rises``, the one whose height bands (``dz``: heights above
         the floor, ``s``: distances along the travel direction, (N,) each) make the best
         flight of risers (:meth:`_riser_chain`): (score, rise, risers, their distances), or
-        None without three risers and a positive score."""
+        None without three risers whose points outnumber ``RISER_OUTLIER_SHARE`` of the
+        bands' other points."""
         bin_m = tol / 2.0
         s_bin = np.floor((s - s.min()) / bin_m).astype(np.intp)
         nb = int(s_bin.max()) + 3
@@ -922,10 +924,15 @@ class GeometricDetector:
             chain = self._riser_chain(riser_like, bin_m, tol)
             n = len(chain)
             inliers = window[np.arange(n), chain]
+            outliers = hist.sum(axis=1)[:n] - inliers
             # Most points of the bands pile up at their risers (a slope or a wall spreads
-            # them): a positive score.
-            score = float(np.sum(inliers - 0.5 * (hist.sum(axis=1)[:n] - inliers)))
-            if n >= 3 and score > 0 and (best is None or score > best[0]):
+            # them): the rise with most such points wins. Far off, the range noise and the
+            # floor's noise in the lowest band spread a real flight's bands too: a flight
+            # needs only outnumber a share of what lies off its risers (the steep share
+            # tells slopes apart, see _riser_flight).
+            score = float(np.sum(inliers - 0.5 * outliers))
+            plausible = float(np.sum(inliers - RISER_OUTLIER_SHARE * outliers)) > 0
+            if n >= 3 and plausible and (best is None or score > best[0]):
                 best = (score, float(rise), n, s.min() + (np.array(chain) + 1.5) * bin_m)
         return best
 
