@@ -334,6 +334,21 @@ def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
     assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
 
 
+@pytest.mark.parametrize("index", [77, 217])
+def test_far_drop_off_seen_in_few_columns_is_a_hazard(index):
+    """Benchmark frames (seed 2026): drop-offs 5.3 and 4.8 m away, whose jumps land far
+    below, but on only 4-7 image columns of the floor's frayed end (a single step needed
+    8: "no step hazard" before). A drop-off deeper than a step needs as many columns as
+    any edge."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == 1
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.25)
+    assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
+
+
 @pytest.mark.parametrize("index, tolerance_m", [(474, 0.03), (581, 0.05)])
 def test_holes_in_the_floor_do_not_pull_the_drop_off_nearer(index, tolerance_m):
     """Benchmark frames (seed 2026): drop-offs 2.4 and 2.9 m away. Holes in the floor

@@ -84,7 +84,8 @@ floor is found):
    camera within ``single_step_max_heading_deg`` and within ``single_step_max_distance_m``
    (ascending, descending; farther, one edge alone is too often a shadow or a stripe); a
    drop-off deeper than a step (what it lands on is direct evidence) up to
-   ``max_distance_m``. Two edges up count only where seen at least
+   ``max_distance_m``, seen in ``min_edge_points`` columns (far off, grazing dropouts
+   leave few jumps on the floor's edge). Two edges up count only where seen at least
    ``min_two_edge_width_m`` wide (a chair's seat and back are narrower).
    Flights crossing the view at more than ``max_heading_deg``
    are not reported (noise bands of ramps and walls seen obliquely are the usual cause).
@@ -1326,14 +1327,16 @@ class GeometricDetector:
             return (f"two edges {max(widths):.2f} m wide, narrower than "
                     f"{self.min_two_edge_width_m} m")
         if n == 1:
-            # A drop-off deeper than a step is a hazard by what it lands on, at any range.
+            # A drop-off deeper than a step is a hazard by what it lands on, at any range
+            # and in few columns.
             hazard = drop is not None or (
                 self.single_step_min_rise_m <= rise <= self.single_step_max_rise_m
                 and edges[0].distance_m
                 <= self.single_step_max_distance_m[0 if direction == "up" else 1])
             if not (hazard and widths[0] >= self.single_step_min_width_m
                     and abs(heading) <= self.single_step_max_heading_deg
-                    and edges[0].points >= self.single_step_min_points):
+                    and edges[0].points >= (self.min_edge_points if drop is not None
+                                            else self.single_step_min_points)):
                 return "a single edge that is no step hazard"
         extra = {"hypothesis": model["hypothesis"]}
         if drop is not None:
