@@ -187,8 +187,8 @@ class GeometricDetector:
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.208,
-                 confidence_offset: float = 1.348, rise_std_scale: float = 1.8,
+                 camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
+                 confidence_offset: float = 1.544, rise_std_scale: float = 1.8,
                  rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
                  run_std_floor_m: float = 0.0055):
         self.grid_rows = grid_rows
