@@ -651,6 +651,19 @@ def test_far_ramp_is_no_flight_of_risers():
     assert report.label == "none", report.stairs
 
 
+def test_far_ramp_is_no_flight_of_levels():
+    """A negatives frame (seed 123, frame 273): a ramp 3.6-5.2 m ahead of a camera 1.1 m
+    high, flat to the detector all through, whose noisy heights make levels a step apart
+    with edges one run apart (four edges up at 0.996). Between real treads risers stand:
+    31 % or more of the points at a flight's edges, in the core of the band up to the
+    next level, are steep on bench600, train6, the doubled-noise and obstacles sets; on
+    this ramp 19 %."""
+    sim = generate.render_frame(123, 273, "negatives")
+    assert sim.truth.extra["truth"]["family"] == "ramp" and sim.truth.label == "none"
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == "none", report.stairs
+
+
 def test_riser_steep_share_tells_risers_from_a_slope():
     """Floor-frame grids: three vertical risers 0.17 m tall, 0.3 m apart, 3 m away, all
     their points steep; a 10 deg slope over the same heights with every fifth point steep.

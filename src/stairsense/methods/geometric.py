@@ -140,6 +140,8 @@ FLOOR_SEEN_OVER = 0.05
 # Most points where a riser stands must be steep (not flat): see _riser_steep_share.
 MIN_RISER_STEEP_SHARE = 0.5
 RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
+# Between levels the treads show, far fewer riser points need be steep (see _risers_stand).
+MIN_LEVEL_RISER_STEEP_SHARE = 0.25
 
 
 @dataclass
@@ -305,6 +307,9 @@ class GeometricDetector:
             if len(chain) >= 2:
                 model = self._flight(pts, diff, transitions, vertical, levels,
                                      level_of, chain, direction)
+                if model is not None and direction == "up" and not self._risers_stand(
+                        model, pts, valid & ~flat, intrinsics.fx):
+                    model = None
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
                 models.append(model)
@@ -458,6 +463,22 @@ class GeometricDetector:
         level_of = np.full(flat.shape, -1, dtype=np.int32)
         level_of.reshape(-1)[idx[on]] = remap[lab_on]
         return levels, level_of, tilt
+
+    def _risers_stand(self, model: dict, pts: np.ndarray, steep: np.ndarray,
+                      fx: float) -> bool:
+        """Whether an ascending flight of levels has risers between them: of its points
+        at each edge, in the core of the height band up to the next level, at least
+        ``MIN_LEVEL_RISER_STEEP_SHARE`` are steep (:func:`_riser_steep_share`; a far ramp's
+        bands of levels, flat all through, have only the noise's steep points). True
+        where the model has fewer than two edges or no rise."""
+        rise = _model_rise(model)
+        edges: list[Edge] = model["edges"]
+        if rise is None or len(edges) < 2:
+            return True
+        tol = self._band_tolerance_m(edges[0].distance_m, fx)
+        share = _riser_steep_share(pts, steep, model["levels"][0].height_m, model["travel"],
+                                   rise, np.array([e.distance_m for e in edges]), tol)
+        return share >= MIN_LEVEL_RISER_STEEP_SHARE
 
     def _floor(self, levels: list[Level], level_of: np.ndarray,
                valid: np.ndarray) -> int | None:
@@ -816,10 +837,7 @@ class GeometricDetector:
         if len(p) < 20 * self.min_edge_points:
             return None
         dz = p[:, 2] - floor.height_m
-        # Line windows and band statistics tolerate the D435 noise at the flight's range
-        # (row-averaged).
-        sigma = float(stereo_depth_sigma_m(np.median(np.hypot(p[:, 0], p[:, 1])), fx))
-        tol = max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
+        tol = self._band_tolerance_m(float(np.median(np.hypot(p[:, 0], p[:, 1]))), fx)
         q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
         groups = [q[slices == i] for i in np.unique(slices)]
         # Risers face the camera: within 50 deg of the bearing of the points (side walls
@@ -900,6 +918,12 @@ class GeometricDetector:
         return self._extend(pts, {"hypothesis": "risers", "direction": "up",
                                       "travel": travel, "edges": edges, "levels": levels,
                                       "level_k": list(range(len(levels)))})
+
+    def _band_tolerance_m(self, range_m: float, fx: float) -> float:
+        """How far (m) points of one riser or line spread along the travel direction at
+        ``range_m``: the D435 noise there (focal length ``fx``, px), row-averaged."""
+        sigma = float(stereo_depth_sigma_m(range_m, fx))
+        return max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
 
     def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float):
         """Of the candidate ``rises``, the one whose height bands (``dz``: heights above
