@@ -2044,10 +2044,12 @@ def _riser_steep_share(grid: np.ndarray, steep: np.ndarray, floor_z: float,
     above ``floor_z``. Risers are vertical: nearly all of their points are too steep to be
     flat. On a slope, the points there are mostly flat (its steep ones are the noise),
     however regular its height bands."""
-    valid = np.isfinite(grid[..., 2])
-    dz = grid[..., 2][valid] - floor_z
-    s = grid[..., :2][valid] @ travel
-    is_steep = steep[valid]
+    s = grid[..., :2] @ travel.astype(grid.dtype)
+    dz = grid[..., 2] - floor_z
+    # Only points near the risers' distances and heights (NaN compares False).
+    near = ((s >= modes.min() - tol) & (s <= modes.max() + tol)
+            & (dz > 0.0) & (dz < len(modes) * rise))
+    s, dz, is_steep = s[near], dz[near], steep[near]
     shares = []
     for k, mode in enumerate(modes):
         on = _in_riser_band(dz, k, rise) & (np.abs(s - mode) <= tol)
