@@ -667,7 +667,7 @@ def test_far_ramp_is_no_flight_of_levels():
 def test_riser_steep_share_tells_risers_from_a_slope():
     """Floor-frame grids: three vertical risers 0.17 m tall, 0.3 m apart, 3 m away, all
     their points steep; a 10 deg slope over the same heights with every fifth point steep.
-    The risers' share is 1, the slope's 0.2."""
+    The risers' share is 1, the slope's 0.2; None where no riser has enough points."""
     from stairsense.methods.geometric import _riser_steep_share
 
     z = np.linspace(0.0, 0.51, 60)[:, None] * np.ones((1, 40))
@@ -684,6 +684,11 @@ def test_riser_steep_share_tells_risers_from_a_slope():
     slope_modes = 3.0 + 0.17 * (np.arange(3) + 0.5) / np.tan(np.radians(10.0))
     assert _riser_steep_share(slope, every_fifth, 0.0, travel, 0.17, slope_modes,
                               0.05) == pytest.approx(0.2, abs=0.05)
+    # Nothing where the risers would stand (open risers): no share, not a zero one.
+    assert _riser_steep_share(risers, np.ones(z.shape, bool), 0.0, travel, 0.17,
+                              modes + 5.0, 0.05) is None
+    assert _riser_steep_share(risers, np.ones(z.shape, bool), 0.0, travel, 0.17, modes,
+                              0.05, min_points=10_000) is None
 
 
 def test_box_top_seen_over_its_front_is_not_the_floor():

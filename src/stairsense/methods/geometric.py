@@ -470,15 +470,17 @@ class GeometricDetector:
         at each edge, in the core of the height band up to the next level, at least
         ``MIN_LEVEL_RISER_STEEP_SHARE`` are steep (:func:`_riser_steep_share`; a far ramp's
         bands of levels, flat all through, have only the noise's steep points). True
-        where the model has fewer than two edges or no rise."""
+        where the model has fewer than two edges or no rise, and where no edge shows
+        ``min_edge_points`` such points (open risers: air between the treads)."""
         rise = _model_rise(model)
         edges: list[Edge] = model["edges"]
         if rise is None or len(edges) < 2:
             return True
         tol = self._band_tolerance_m(edges[0].distance_m, fx)
         share = _riser_steep_share(pts, steep, model["levels"][0].height_m, model["travel"],
-                                   rise, np.array([e.distance_m for e in edges]), tol)
-        return share >= MIN_LEVEL_RISER_STEEP_SHARE
+                                   rise, np.array([e.distance_m for e in edges]), tol,
+                                   self.min_edge_points)
+        return share is None or share >= MIN_LEVEL_RISER_STEEP_SHARE
 
     def _floor(self, levels: list[Level], level_of: np.ndarray,
                valid: np.ndarray) -> int | None:
@@ -883,8 +885,8 @@ class GeometricDetector:
             if best is None:
                 return None
             _, rise, n, modes = best
-        if (_riser_steep_share(pts, steep, floor.height_m, travel, rise, modes, tol)
-                < MIN_RISER_STEEP_SHARE):
+        share = _riser_steep_share(pts, steep, floor.height_m, travel, rise, modes, tol)
+        if share is None or share < MIN_RISER_STEEP_SHARE:
             return None
         side = np.array([-travel[1], travel[0]])
         t = p[:, :2] @ side
@@ -2037,13 +2039,14 @@ def _median(x: np.ndarray) -> float:
 
 def _riser_steep_share(grid: np.ndarray, steep: np.ndarray, floor_z: float,
                        travel: np.ndarray, rise: float, modes: np.ndarray,
-                       tol: float) -> float:
+                       tol: float, min_points: int = 1) -> float | None:
     """The median over risers (at distances ``modes`` along ``travel``, rise ``rise``) of
     the share of ``steep`` points among the valid ones of the (h, w, 3) floor-frame
     ``grid`` within ``tol`` of each riser's distance and in the core of its height band
-    above ``floor_z``. Risers are vertical: nearly all of their points are too steep to be
-    flat. On a slope, the points there are mostly flat (its steep ones are the noise),
-    however regular its height bands."""
+    above ``floor_z``, over the risers with ``min_points`` such points; None without any.
+    Risers are vertical: nearly all of their points are too steep to be flat. On a slope,
+    the points there are mostly flat (its steep ones are the noise), however regular its
+    height bands."""
     s = grid[..., :2] @ travel.astype(grid.dtype)
     dz = grid[..., 2] - floor_z
     # Only points near the risers' distances and heights (NaN compares False).
@@ -2053,9 +2056,9 @@ def _riser_steep_share(grid: np.ndarray, steep: np.ndarray, floor_z: float,
     shares = []
     for k, mode in enumerate(modes):
         on = _in_riser_band(dz, k, rise) & (np.abs(s - mode) <= tol)
-        if on.any():
+        if on.sum() >= min_points:
             shares.append(is_steep[on].mean())
-    return float(np.median(shares)) if shares else 0.0
+    return float(np.median(shares)) if shares else None
 
 
 def _in_riser_band(dz: np.ndarray, k: int, rise: float) -> np.ndarray:
