@@ -318,7 +318,8 @@ def table_cells(text: str) -> dict[str, list[str]]:
     return rows
 
 
-def test_eval_prints_methods_side_by_side(sim_dataset, fake_methods, tmp_path, capsys):
+def test_eval_prints_methods_side_by_side(sim_dataset, fake_methods, tmp_path, capsys,
+                                          validator):
     up, nothing = fake_methods
     out = tmp_path / "metrics.json"
     assert main(["eval", "--data", sim_dataset, "--methods", f"{up},{nothing}",
@@ -336,6 +337,13 @@ def test_eval_prints_methods_side_by_side(sim_dataset, fake_methods, tmp_path, c
     assert scores["methods"][up]["classification"]["accuracy"] == 0.25
     assert scores["methods"][up]["geometry"]["frames"] == 1
     assert scores["methods"][nothing]["latency_ms"]["total"]["median_ms"] == 2.0
+    # Frame by frame: one SPEC report per truth file, in its order.
+    assert scores["truth_files"] == [s.truth_path.name for s in find_samples(sim_dataset)]
+    assert [r["label"] for r in scores["reports"][up]] == ["up"] * 4
+    assert [r["label"] for r in scores["reports"][nothing]] == ["none"] * 4
+    assert scores["reports"][up][0]["method"] == up
+    for report in scores["reports"][up] + scores["reports"][nothing]:
+        validator.validate(report)
 
 
 def test_eval_limit(sim_dataset, fake_methods, capsys):

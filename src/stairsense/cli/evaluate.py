@@ -5,8 +5,10 @@ The data set is a folder of ``<stem>.truth.json`` files, each with its ``<stem>.
 them; frames are taken in sorted order. Every method runs on every frame (each frame is
 read once). Prints the metrics of the methods side by side (one row per metric, one column
 per method), then per method its confusion matrix and confidence reliability bins, as
-Markdown pipe tables. ``--json OUT`` writes every metric: ``{"data", "frames", "methods":
-{NAME: metrics}}``.
+Markdown pipe tables. ``--json OUT`` writes every metric and every frame's report:
+``{"data", "frames", "truth_files": [NAME, ...], "methods": {NAME: metrics}, "reports":
+{NAME: [SPEC report, ...]}}``, the reports in the order of ``truth_files``, so that
+methods can be compared frame by frame.
 """
 
 from __future__ import annotations
@@ -102,6 +104,9 @@ def run(args: argparse.Namespace) -> int:
     metrics = {name: evaluate(method_pairs) for name, method_pairs in pairs.items()}
     print(report(metrics, args.data))
     if args.json is not None:
-        write_json(args.json, {"data": str(args.data), "frames": len(samples),
-                               "methods": metrics})
+        write_json(args.json, {
+            "data": str(args.data), "frames": len(samples),
+            "truth_files": [sample.truth_path.name for sample in samples], "methods": metrics,
+            "reports": {name: [predicted.to_dict() for predicted, _ in method_pairs]
+                        for name, method_pairs in pairs.items()}})
     return 0
