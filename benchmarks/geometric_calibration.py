@@ -30,7 +30,7 @@ from scipy.stats import norm
 
 from stairsense.eval.dataset import find_samples, load_sample
 from stairsense.eval.metrics import calibration
-from stairsense.methods.geometric import GeometricDetector
+from stairsense.methods.geometric import GeometricDetector, widened_std
 
 
 def expected_calibration_error(pairs, confidences: np.ndarray) -> float:
@@ -47,14 +47,14 @@ STD_LEVELS = np.array([0.5, 1.0])
 
 def fit_std_model(errors: np.ndarray, se: np.ndarray, floor_basis: np.ndarray
                   ) -> tuple[float, float]:
-    """(scale, floor) with ``std = hypot(scale * se, floor * floor_basis)`` (arrays (N,),
+    """(scale, floor) with ``std = widened_std(se, scale, floor * floor_basis)`` (arrays (N,),
     metres; ``floor_basis`` 1 for a constant floor, the distance for one growing with it)
     whose shares of |errors| within :data:`STD_LEVELS` stds are nearest the Gaussian ones
     (least squares over a grid: scale 1-6 by 0.05, floor 0-2 cm by 0.1 mm)."""
     target = 2.0 * norm.cdf(STD_LEVELS) - 1.0
     scales = np.arange(1.0, 6.0 + 1e-9, 0.05)
     floors = np.arange(0.0, 0.02 + 1e-9, 0.0001)
-    std = np.hypot(scales[:, None, None] * se, floors[None, :, None] * floor_basis)
+    std = widened_std(se, scales[:, None, None], floors[None, :, None] * floor_basis)
     z = np.abs(errors) / np.maximum(std, 1e-9)
     shares = (z[..., None] <= STD_LEVELS).mean(axis=2)
     i, j = np.unravel_index(np.argmin(((shares - target) ** 2).sum(axis=-1)), shares.shape[:2])
@@ -108,9 +108,9 @@ def main() -> None:
     levels = "/".join(f"{level:g}" for level in (*STD_LEVELS, 2.0))
     print(f"errors within {levels} std (Gaussian 38 / 68 / 95 %): riser identity "
           f"{coverage(rise[:, 0], rise[:, 1])}, fitted "
-          f"{coverage(rise[:, 0], np.hypot(rise_scale * rise[:, 1], rise_per_m * rise[:, 2]))};"
+          f"{coverage(rise[:, 0], widened_std(rise[:, 1], rise_scale, rise_per_m * rise[:, 2]))};"
           f" tread identity {coverage(run[:, 0], run[:, 1])}, fitted "
-          f"{coverage(run[:, 0], np.hypot(run_scale * run[:, 1], run_floor))}")
+          f"{coverage(run[:, 0], widened_std(run[:, 1], run_scale, run_floor))}")
 
 
 if __name__ == "__main__":

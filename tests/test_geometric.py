@@ -318,13 +318,9 @@ def test_grazing_floor_beyond_a_far_kerb_makes_no_nosings():
     assert GeometricDetector().detect(sim.frame).label == "none"
 
 
-@pytest.mark.parametrize("index", [331, 541])
-def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
-    """Benchmark frames (seed 2026): drop-offs 4.1 and 5.4 m away, seen from 0.66 and
-    1.5 m high. Grazing dropouts fray the floor's end, so few of the jumps on the edge
-    line land anywhere; the other jumps off the floor's edge land far below. Down, one
-    step, near its distance (the frayed end is seen short of it), dropping at least the
-    rise ("no step edges" before)."""
+def _assert_far_drop_off(index: int) -> None:
+    """Benchmark frame ``index`` (seed 2026) is down, one step near its distance (the
+    frayed end is seen short of it), dropping at least the rise."""
     sim = generate.render_frame(2026, index, "mixed")
     report = GeometricDetector().detect(sim.frame)
     assert report.label == sim.truth.label == "down"
@@ -332,6 +328,15 @@ def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.25)
     assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
+
+
+@pytest.mark.parametrize("index", [331, 541])
+def test_far_drop_off_is_found_where_grazing_dropouts_fray_the_floor(index):
+    """Benchmark frames (seed 2026): drop-offs 4.1 and 5.4 m away, seen from 0.66 and
+    1.5 m high. Grazing dropouts fray the floor's end, so few of the jumps on the edge
+    line land anywhere; the other jumps off the floor's edge land far below ("no step
+    edges" before)."""
+    _assert_far_drop_off(index)
 
 
 @pytest.mark.parametrize("index", [77, 217])
@@ -340,13 +345,7 @@ def test_far_drop_off_seen_in_few_columns_is_a_hazard(index):
     below, but on only 4-7 image columns of the floor's frayed end (a single step needed
     8: "no step hazard" before). A drop-off deeper than a step needs as many columns as
     any edge."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
-    assert report.label == sim.truth.label == "down"
-    assert report.stairs.num_steps == 1
-    assert report.stairs.first_step.distance_m == pytest.approx(
-        sim.truth.stairs.first_step.distance_m, abs=0.25)
-    assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m
+    _assert_far_drop_off(index)
 
 
 @pytest.mark.parametrize("index, tolerance_m", [(474, 0.03), (581, 0.05)])

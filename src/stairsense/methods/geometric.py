@@ -499,7 +499,7 @@ class GeometricDetector:
         has = lab >= 0
         first_row = np.argmax(has, axis=0)
         cols = np.flatnonzero(has.any(axis=0))
-        off_level = np.cumsum(valid[::-1] & (level_of[::-1] < 0), axis=0)
+        off_level = np.cumsum(valid[::-1] & (level_of[::-1] < 0), axis=0, dtype=np.int32)
         at_feet = cols[off_level[first_row[cols], cols] <= FLOOR_SEEN_OVER * len(lab)]
         if len(at_feet):
             cols = at_feet
@@ -1380,11 +1380,11 @@ class GeometricDetector:
                           edge_distance_m=float(edges[i].distance_m)) for i in range(n)]
             stairs = StairModel(
                 direction=direction, num_steps=n, riser_height_m=float(rise),
-                riser_height_std_m=float(np.hypot(self.rise_std_scale * rise_se,
-                                                  self.rise_std_per_m * edges[0].distance_m)),
+                riser_height_std_m=float(widened_std(
+                    rise_se, self.rise_std_scale, self.rise_std_per_m * edges[0].distance_m)),
                 tread_depth_m=None if run is None else float(run),
                 tread_depth_std_m=None if run_se is None else float(
-                    np.hypot(self.run_std_scale * run_se, self.run_std_floor_m)),
+                    widened_std(run_se, self.run_std_scale, self.run_std_floor_m)),
                 # The floor's drop-off can run on past a descending flight (a gallery's
                 # edge): the edges below it give the flight's width.
                 width_m=float(max(widths[1:] if direction == "down" and n >= 2 else widths)),
@@ -2030,6 +2030,14 @@ def _quantiles(x: np.ndarray, fractions: tuple[float, ...]) -> list[float]:
     part = np.partition(x, sorted(set(below + above)))
     return [float(part[i] + (pos - i) * (part[j] - part[i]))
             for pos, i, j in zip(positions, below, above)]
+
+
+def widened_std(se, scale, floor):
+    """The uncertainty model of reported stds: ``hypot(scale * se, floor)``, the fit's
+    standard error ``se`` scaled, with a floor for what all of a flight's levels and
+    edges share (metres; arrays broadcast). Its constants are fitted by
+    ``benchmarks/geometric_calibration.py``."""
+    return np.hypot(scale * se, floor)
 
 
 def _median(x: np.ndarray) -> float:
