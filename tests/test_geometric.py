@@ -187,6 +187,26 @@ def test_far_risers_are_found_past_the_walls_around_them(index):
         truth.first_step.heading_deg, abs=3.0)
 
 
+@pytest.mark.parametrize("index", [17, 161])
+def test_flight_seen_as_one_level_and_risers_above_is_a_flight_of_risers(index):
+    """Benchmark frames (seed 2026) of flights up from low cameras: three 19 cm steps
+    1.1 m ahead of a camera 0.32 m high (frame 17), ten 11 cm steps 2 m ahead of one
+    0.68 m high (frame 161). The first tread (or two levels a double rise apart) made a
+    flight of levels with one edge, which kept the risers' search from running: one step
+    (at twice the rise, in frame 161). A flight of levels with one edge no longer does; the
+    risers give the whole flight."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert report.stairs.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.02)
+    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
+                                                                abs=0.05)
+
+
 @pytest.mark.parametrize("seed,index,preset", [(2026, 566, "mixed"), (77, 82, "obstacles")])
 def test_risers_outnumbering_a_share_of_the_noise_in_their_bands_are_a_flight(seed, index,
                                                                               preset):

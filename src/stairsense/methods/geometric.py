@@ -339,10 +339,14 @@ class GeometricDetector:
                 outcomes.append(self._report_or_fallback(averaged, camera_height, frame))
                 nosings.append(averaged)
         lap("model")
-        # Risers only where nothing else is plausible that they could beat (descending
-        # nosings win over any flight).
-        if not any(isinstance(r, StairReport) and (r.label == "up" or r.extra["hypothesis"]
-                                                   != "levels") for r in outcomes):
+        # Risers only where nothing else is plausible that they could beat: descending
+        # nosings win over any flight, an ascending flight of levels with two edges or
+        # more too. A single edge does not: from a low camera the first tread of a flight
+        # is a level, the steps above eye height show their risers alone.
+        plausible = [r for r in outcomes if isinstance(r, StairReport)]
+        up_steps = [r.stairs.num_steps for r in plausible if r.label == "up"]
+        if max(up_steps, default=0) < 2 and not any(
+                r.label == "down" and r.extra["hypothesis"] != "levels" for r in plausible):
             risers = self._riser_flight(pts, valid & ~flat, levels[floor],
                                         intrinsics.fx)
             if risers is not None:
