@@ -49,11 +49,13 @@ floor is found):
    the whole flight as its fallback. Where no hypothesis makes a plausible flight, the
    first nosing (the floor's drop-off, the surest) is judged alone as a single step.
    Descending flights are judged by this hypothesis where it makes a plausible flight.
-7. **Risers hypothesis** (ascending, where neither above makes one): far away or from a
-   low camera only the risers show. Cut the non-flat points into height bands [k R,
-   (k + 1) R] above the floor; for the right R each band piles up at one distance, one
-   run further per band (:meth:`_riser_flight`; a wall fills the band above as well, a
-   riser does not); at least three risers, then followed as in 5.
+7. **Risers hypothesis** (ascending, where neither above makes one, or the levels make a
+   single edge up: from a low camera the first tread is a level, the steps above eye
+   height are not): far away or from a low camera only the risers show. Cut the non-flat
+   points into height bands [k R, (k + 1) R] above the floor; for the right R each band
+   piles up at one distance, one run further per band (:meth:`_riser_flight`; a wall
+   fills the band above as well, a riser does not); at least three risers, then followed
+   as in 5.
 8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
    90 deg: its edges run away from the camera, along the image columns, where column
    walks cross none. Walking along the image rows instead: descending, its nosings are
