@@ -207,6 +207,33 @@ def test_flight_seen_as_one_level_and_risers_above_is_a_flight_of_risers(index):
                                                                 abs=0.05)
 
 
+@pytest.mark.parametrize("seed,index", [(2026, 397), (4, 62)])
+def test_single_step_up_onto_a_few_points_seen_from_above_is_no_step(seed, index):
+    """A low box 1.25 m before a camera 1.30 m high (benchmark frame 397) and a striped wall
+    (seed 4, frame 62) were single steps up (confidence 0.84 and 0.96): the levels they
+    lead up to hold 79 and 117 grid points, seen from 1.16 and 0.93 m above. A real
+    step's upper level seen from above (a landing, a platform) holds thousands."""
+    sim = generate.render_frame(seed, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    assert sim.truth.label == "none"
+    assert report.label == "none"
+    assert "a single step up onto a level of" in report.extra["reason"]
+
+
+@pytest.mark.parametrize("seed,index,preset", [(4, 164, "mixed"), (77, 85, "obstacles")])
+def test_single_step_onto_a_landing_and_a_low_cameras_first_tread_stay_steps(seed, index,
+                                                                            preset):
+    """A single step up onto a landing 0.92 m ahead (seed 4, frame 164: its upper level
+    holds about 9,500 grid points) and a flight's first tread seen from a camera 0.31 m
+    above it, behind obstacles (obstacles frame 85: 49 points, a sliver at grazing view)
+    are still steps up."""
+    sim = generate.render_frame(seed, index, preset)
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.01)
+
+
 @pytest.mark.parametrize("seed,index,preset", [(2026, 566, "mixed"), (77, 82, "obstacles")])
 def test_risers_outnumbering_a_share_of_the_noise_in_their_bands_are_a_flight(seed, index,
                                                                               preset):

@@ -84,7 +84,11 @@ floor is found):
    ``single_step_min_width_m`` wide (a step across a way, not a box on a table), seen in
    ``single_step_min_points`` columns, at most ``single_step_max_rise_m`` high, facing the
    camera within ``single_step_max_heading_deg`` and within ``single_step_max_distance_m``
-   (ascending, descending; farther, one edge alone is too often a shadow or a stripe); a
+   (ascending, descending; farther, one edge alone is too often a shadow or a stripe),
+   ascending onto a level of at least ``single_step_min_level_points`` grid points unless
+   the camera is less than ``single_step_grazing_m`` above it (a box's edge, a shelf or
+   a wall's band seen from above makes a level of few points; a real tread is a sliver
+   only to a camera just above it); a
    drop-off deeper than a step (what it lands on is direct evidence) up to
    ``max_distance_m``, seen in ``min_edge_points`` columns (far off, grazing dropouts
    leave few jumps on the floor's edge). Two edges up count only where seen at least
@@ -186,6 +190,7 @@ class GeometricDetector:
                  single_step_min_rise_m: float = 0.125, single_step_min_width_m: float = 0.5,
                  single_step_max_rise_m: float = 0.23, single_step_max_heading_deg: float = 45.0,
                  single_step_max_distance_m=(3.0, 5.0), single_step_min_points: int = 8,
+                 single_step_min_level_points: int = 250, single_step_grazing_m: float = 0.5,
                  min_two_edge_width_m: float = 0.35, image_top_share: float = 0.2,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
@@ -218,6 +223,8 @@ class GeometricDetector:
         self.single_step_max_heading_deg = single_step_max_heading_deg
         self.single_step_max_distance_m = tuple(single_step_max_distance_m)
         self.single_step_min_points = single_step_min_points
+        self.single_step_min_level_points = single_step_min_level_points
+        self.single_step_grazing_m = single_step_grazing_m
         self.min_two_edge_width_m = min_two_edge_width_m
         self.image_top_share = image_top_share
         self.max_heading_deg = max_heading_deg
@@ -1370,6 +1377,17 @@ class GeometricDetector:
                     and edges[0].points >= (self.min_edge_points if drop is not None
                                             else self.single_step_min_points)):
                 return "a single edge that is no step hazard"
+            top = model["levels"][-1]
+            if (direction == "up" and drop is None
+                    and top.count < self.single_step_min_level_points
+                    and camera_height - (top.height_m - model["levels"][0].height_m)
+                    > self.single_step_grazing_m):
+                # Seen from well above, what a step leads up to (a landing, a platform, a
+                # tread) is a surface of many points; a box's edge, a shelf or a wall's
+                # band makes a level of few. Only a camera just above the level (a low one
+                # before a flight) sees a real tread as a sliver.
+                return (f"a single step up onto a level of {top.count} points, seen from "
+                        f"above (under {self.single_step_min_level_points})")
         extra = {"hypothesis": model["hypothesis"]}
         if drop is not None:
             # A drop-off of unknown rise: the edge alone, and how deep the drop is at least.
