@@ -294,6 +294,7 @@ class GeometricDetector:
             flat = (valid & (d_z < flat_slope * d_xy + self.flat_noise_sigmas * sigma_h)
                     & (d_xy > self.flat_min_advance_sigmas * sigma_xy))
             vertical = valid & (d_xy < float(np.tan(np.radians(self.vertical_slope_deg))) * d_z)
+        steep = valid & ~flat  # risers, walls, obstacles: what is not walked on
         lap("surfaces")
 
         levels, level_of, tilt = self._levels(pts, flat, raw, frame.gravity is not None)
@@ -317,7 +318,7 @@ class GeometricDetector:
                 model = self._flight(pts, diff, transitions, vertical, levels,
                                      level_of, chain, direction)
                 if model is not None and direction == "up" and not self._risers_stand(
-                        model, pts, valid & ~flat, intrinsics.fx):
+                        model, pts, steep, intrinsics.fx):
                     model = None
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
@@ -356,8 +357,7 @@ class GeometricDetector:
         up_steps = [r.stairs.num_steps for r in plausible if r.label == "up"]
         if max(up_steps, default=0) < 2 and not any(
                 r.label == "down" and r.extra["hypothesis"] != "levels" for r in plausible):
-            risers = self._riser_flight(pts, valid & ~flat, levels[floor],
-                                        intrinsics.fx)
+            risers = self._riser_flight(pts, steep, levels[floor], intrinsics.fx)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
         lap("risers")
@@ -1377,11 +1377,9 @@ class GeometricDetector:
                     and edges[0].points >= (self.min_edge_points if drop is not None
                                             else self.single_step_min_points)):
                 return "a single edge that is no step hazard"
-            top = model["levels"][-1]
-            if (direction == "up" and drop is None
-                    and top.count < self.single_step_min_level_points
-                    and camera_height - (top.height_m - model["levels"][0].height_m)
-                    > self.single_step_grazing_m):
+            top = model["levels"][-1]  # -top.height_m: how high the camera stands above it
+            if (direction == "up" and top.count < self.single_step_min_level_points
+                    and -top.height_m > self.single_step_grazing_m):
                 # Seen from well above, what a step leads up to (a landing, a platform, a
                 # tread) is a surface of many points; a box's edge, a shelf or a wall's
                 # band makes a level of few. Only a camera just above the level (a low one
