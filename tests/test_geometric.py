@@ -917,3 +917,55 @@ def test_best_comb_finds_the_regular_edges_among_clutter():
     s0, run = _best_comb(groups, list(np.arange(0.15, 0.56, 0.02)), 0.04, 8)
     assert s0 == pytest.approx(1.2, abs=0.02) and run == pytest.approx(-0.3, abs=0.011)
     assert _best_comb([rng.uniform(0, 3, 5)], [0.3], 0.04, 8) is None
+
+
+@pytest.mark.parametrize("heading_deg, bearing_deg", [(-20.0, 10.0), (30.0, -10.0)])
+def test_risers_heading_is_fitted_where_the_range_noise_is_even(heading_deg, bearing_deg):
+    """Five risers 0.7 m wide, 4.5-5.5 m away at a bearing 30-40 deg off their heading,
+    their points moved along the rays by a D435's range noise (sigma 0.004 r^2: 8 cm at
+    4.5 m). Lines fitted in the floor plane lean towards the rays by 4 deg and more; the
+    fit in inverse range over bearing is within 1 deg on average (20 draws)."""
+    from stairsense.methods.geometric import _disparity_heading, _edge_lines, _heading_deg
+
+    rng = np.random.default_rng(0)
+    h, b = np.radians(heading_deg), np.radians(bearing_deg)
+    travel, side = np.array([np.cos(h), np.sin(h)]), np.array([-np.sin(h), np.cos(h)])
+    centre = 4.5 * np.array([np.cos(b), np.sin(b)])
+    lines_err, fitted_err = [], []
+    for _ in range(20):
+        risers = []
+        for k in range(5):
+            p = ((centre @ travel + 0.25 * k) * travel
+                 + (centre @ side + rng.uniform(-0.35, 0.35, 100))[:, None] * side)
+            r = np.linalg.norm(p, axis=1, keepdims=True)
+            risers.append(p + p / r * rng.normal(0.0, 1.0, (100, 1)) * 0.004 * r ** 2)
+        normal, inliers = _edge_lines(risers, window_m=0.2,
+                                      angles_deg=(heading_deg - 10, heading_deg + 10))
+        lines_err.append(_heading_deg(normal) - heading_deg)
+        fitted = _disparity_heading([g[m] for g, m in zip(risers, inliers)],
+                                    _heading_deg(normal), 6.0)
+        assert np.linalg.norm(fitted) == pytest.approx(1.0)
+        fitted_err.append(_heading_deg(fitted) - heading_deg)
+    assert abs(np.mean(lines_err)) > 4.0
+    assert abs(np.mean(fitted_err)) < 1.0
+    assert _disparity_heading(risers[:1], heading_deg, 6.0) is None  # one plane: no heading
+
+
+@pytest.mark.parametrize("seed, index, preset, heading_tol_deg, at_least", [
+    (77, 115, "obstacles", 1.5, 9), (2026, 115, "mixed", 4.0, 3)])
+def test_far_risers_heading_is_refined_in_inverse_range(seed, index, preset,
+                                                        heading_tol_deg, at_least):
+    """Flights up 4.4-4.6 m away found by their risers alone (seed 77: a person or a pot
+    on it, 11 steps seen; seed 2026: 4 steps at a heading of 35 deg). Their lines'
+    headings leaned 1-8 deg off and counted 7 of 11 steps (seed 77); refined where the
+    range noise is even, the heading is within 1.5 deg and 9 steps are followed (seed
+    77), within 4 deg where it was 7.8 off (seed 2026)."""
+    sim = generate.render_frame(seed, index, preset)
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        truth.first_step.heading_deg, abs=heading_tol_deg)
+    assert at_least <= report.stairs.num_steps <= truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
