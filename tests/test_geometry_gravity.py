@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stairsense.geometry.frames import gravity_from_rotation, rotation_from_pitch_roll
-from stairsense.geometry.gravity import estimate_up, grid_up
+from stairsense.geometry.gravity import estimate_up, grid_up, plane_refined_up
 from stairsense.geometry.organized import grid_points, grid_steps, smooth_along_rows
 from stairsense.methods.geometric import GeometricDetector
 from stairsense.sim import generate
@@ -83,3 +83,71 @@ def test_grid_already_smoothed_gives_the_same_up():
     outside = grid_up(smooth_along_rows(grid, 5), 1)
     assert _angle_deg(inside, outside) < 0.01
     assert _angle_deg(outside, -np.asarray(frame.gravity)) < 2.0
+
+
+def _two_levels(pitch_down_deg: float, seed: int = 0, pull_deg: float = 5.0) -> tuple:
+    """Camera-frame points of a floor 1.2 m below a camera pitched down by
+    ``pitch_down_deg`` (1.5-6 m ahead, 3000 points, range noise growing as z^2 along the
+    rays) and of a tread 0.1 m above it (2.5-3.5 m ahead, 1000 points), their normals
+    pulled ``pull_deg`` towards the camera (as far normals are in twice a D435's noise),
+    and the true up."""
+    rotation = rotation_from_pitch_roll(pitch_down_deg)  # floor from camera
+    up = -gravity_from_rotation(rotation)
+    rng = np.random.default_rng(seed)
+    floor = np.column_stack([rng.uniform(1.5, 6.0, 3000), rng.uniform(-1.5, 1.5, 3000),
+                             np.full(3000, -1.2)])
+    tread = np.column_stack([rng.uniform(2.5, 3.5, 1000), rng.uniform(-0.5, 0.5, 1000),
+                             np.full(1000, -1.1)])
+    points = np.vstack([floor, tread]) @ rotation  # floor frame to camera frame
+    rays = points / np.linalg.norm(points, axis=1, keepdims=True)
+    points += rays * rng.normal(0.0, 1.0, (len(points), 1)) * 0.002 * points[:, 2:] ** 2
+    towards_camera = rotation.T @ np.array([-1.0, 0.0, 0.0])
+    pulled = np.cos(np.radians(pull_deg)) * up + np.sin(np.radians(pull_deg)) * towards_camera
+    normals = np.repeat(pulled[None], len(points), axis=0)
+    return points, normals, up
+
+
+@pytest.mark.parametrize("pitch_down_deg", [10.0, 35.0])
+def test_plane_through_the_points_corrects_the_normals_pull(pitch_down_deg):
+    """Normals pulled 5 deg off (beyond what the levels' tilt fit corrects): the plane
+    fitted through the floor's points gives the true up within 0.3 deg, and the tread
+    0.1 m above the floor is not fitted with it (that would tilt the plane)."""
+    points, normals, up = _two_levels(pitch_down_deg)
+    start = normals[0]
+    assert _angle_deg(start, up) == pytest.approx(5.0, abs=0.01)
+    assert _angle_deg(plane_refined_up(points, normals, start), up) < 0.3
+
+
+def test_plane_refinement_keeps_up_without_enough_points():
+    """Fewer than 50 points with normals near up: ``up`` is returned as it came."""
+    points, normals, _ = _two_levels(20.0)
+    start = normals[0]
+    np.testing.assert_array_equal(plane_refined_up(points[:40], normals[:40], start), start)
+
+
+def test_plane_refinement_keeps_up_within_the_normals_own_error():
+    """Normals pulled 1 deg off, within their own error in a D435's noise (which the
+    detector's tilt fit over its levels takes out): ``up`` is returned as it came."""
+    points, normals, _ = _two_levels(20.0, pull_deg=1.0)
+    start = normals[0]
+    np.testing.assert_array_equal(plane_refined_up(points, normals, start), start)
+    refined = plane_refined_up(points, normals, start, min_turn_deg=0.0)
+    assert _angle_deg(refined, start) > 0.5
+
+
+def test_gravity_in_twice_the_noise_from_the_floors_plane():
+    """Benchmark scenes (seed 2026) in twice a D435's noise, without an IMU: in frame 229
+    the mean of the floor's normals lay 6 deg off, the floor was measured 12 cm high
+    (1.39 m below a camera 1.52 m up) and the flight down 1.4 m ahead was missed; in
+    frame 280 a flight up had two of its four steps counted. Refined by the floor's
+    plane, the camera height is right within 3 cm and the flight is down (229), and all
+    four steps up are counted (280)."""
+    sim = generate.render_frame(2026, 229, "mixed", sensor="d435-noisy")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.extra["gravity"] == "estimated"
+    assert report.camera_height_m == pytest.approx(1.516, abs=0.03)
+    assert report.label == sim.truth.label == "down"
+    sim = generate.render_frame(2026, 280, "mixed", sensor="d435-noisy")
+    report = GeometricDetector().detect(sim.frame)
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 4

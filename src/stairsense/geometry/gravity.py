@@ -1,4 +1,5 @@
-"""Gravity from the data, for cameras without an IMU: the dominant horizontal plane family."""
+"""Gravity from the data, for cameras without an IMU: the dominant horizontal plane family,
+refined by a plane fitted through its points."""
 
 from __future__ import annotations
 
@@ -76,8 +77,72 @@ def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     :func:`estimate_up` over its normals (rows smoothed over ``smooth_px`` points first,
     1 for a grid already smoothed; every other normal voting); None when no plausible
     floor is seen."""
-    normals = grid_normals(smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid, 2)
-    return estimate_up(normals[::2, ::2].reshape(-1, 3))[0]
+    smoothed = smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid
+    normals = grid_normals(smoothed, 2)
+    up = estimate_up(normals[::2, ::2].reshape(-1, 3))[0]
+    if up is None:
+        return None
+    # Every fourth point in each direction: plenty for one plane, and cheap.
+    return plane_refined_up(smoothed[::4, ::4].reshape(-1, 3),
+                            normals[::4, ::4].reshape(-1, 3), up)
+
+
+def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
+                     inlier_deg: float = 8.0, band_m: float = 0.04, trim_m: float = 0.04,
+                     rounds: int = 3, min_turn_deg: float = 1.5,
+                     max_turn_deg: float = 12.0) -> np.ndarray:
+    """``up`` (unit, camera frame) refined by the plane of the most common height: the
+    mean of a family's normals is pulled by the range noise (in twice a D435's noise, by
+    2 deg in the median and up to 10; see ``benchmarks/gravity_error.py``), a plane
+    through their points much less.
+
+    ``points``, ``normals``: (N, 3) camera-frame points (m) and their unit normals (NaN
+    rows ignored). The points whose normals lie within ``inlier_deg`` of ``up``, within
+    ``band_m`` of their most common height along it (2 cm bins; less than a step, so
+    that one level is fitted, not a floor and a tread), get a plane fitted with weights
+    1 / z^4 (the stereo noise grows as z^2); then the points within ``trim_m`` of that
+    plane get it refitted, ``rounds`` times in all (a plane far off true selects a strip
+    of the level at first, the whole level once nearer). ``up`` is returned unchanged
+    where fewer than 50 points remain, or where the plane would turn it by less than
+    ``min_turn_deg`` (within the normals' own error in a D435's noise, 1.2 deg at p90,
+    which the detector's tilt fit over its levels takes out) or more than
+    ``max_turn_deg``. Three such fits start from the three most common heights (5 bins
+    apart at least); the plane holding most points within ``trim_m`` wins."""
+    up = np.asarray(up, dtype=float)
+    ok = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
+    p = points[ok].astype(float)
+    p = p[normals[ok] @ up > np.cos(np.radians(inlier_deg))]
+    if len(p) < 50:
+        return up
+    height = p @ up
+    counts = np.bincount(((height - height.min()) / 0.02).astype(np.intp)).astype(float)
+    weight = 1.0 / np.maximum(p[:, 2], 0.1) ** 4
+    best, best_count = up, 0
+    # Three seeds, the most common heights apart: seen through a tilted "up", a compact
+    # tread can outnumber any one height of a wide floor, whose plane holds most points.
+    for _ in range(3):
+        if not counts.any():
+            break
+        seed = int(np.argmax(counts))
+        counts[max(0, seed - 2):seed + 3] = 0
+        on = np.abs(height - (height.min() + 0.02 * (seed + 0.5))) < band_m
+        refined = None
+        for _ in range(rounds):
+            if on.sum() < 50:
+                break
+            q, w = p[on], weight[on]
+            centre = w @ q / w.sum()
+            # The plane's normal: the least eigenvector of the weighted scatter.
+            normal = np.linalg.eigh(((q - centre) * w[:, None]).T @ (q - centre))[1][:, 0]
+            refined = normal if normal @ up > 0 else -normal
+            on = np.abs((p - centre) @ refined) < trim_m
+        if refined is not None and on.sum() > best_count:
+            best, best_count = refined, int(on.sum())
+    refined = best
+    turn = np.degrees(np.arccos(np.clip(refined @ up, -1.0, 1.0)))
+    if turn < min_turn_deg or turn > max_turn_deg:
+        return up
+    return refined
 
 
 def frame_up(gravity, grid: np.ndarray | None, smooth_px: int = 5
