@@ -1650,13 +1650,10 @@ def _disparity_heading(groups: list[np.ndarray], heading_deg: float, span_deg: f
 
     total, scale = fit(np.ones(len(p), dtype=bool))
     i = int(np.argmin(total))
-    # Once more without each plane's worst 10 % (a nosing's or a stringer's points).
+    # Once more without the worst 10 % (a nosing's or a stringer's points): the noise
+    # is the same on every plane, so they are ranked together.
     off = np.abs(u - scale[plane, i] * (cos_phi * cos_h[i] + sin_phi * sin_h[i]))
-    order = np.lexsort((off, plane))
-    sizes = np.bincount(plane)
-    rank = np.empty(len(p), dtype=np.intp)
-    rank[order] = np.arange(len(p)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
-    total, _ = fit(rank <= np.floor(0.9 * (sizes[plane] - 1)))
+    total, _ = fit(off <= np.quantile(off, 0.9))
     i = int(np.argmin(total))
     best = h[i]
     if 0 < i < len(h) - 1:
