@@ -55,9 +55,7 @@ floor is found):
    points into height bands [k R, (k + 1) R] above the floor; for the right R each band
    piles up at one distance, one run further per band (:meth:`_riser_flight`; a wall
    fills the band above as well, a riser does not); at least three risers, then followed
-   as in 5. The risers' heading is refined in inverse range over bearing, where the
-   stereo noise is even (:func:`_disparity_heading`): lines fitted in the floor plane
-   lean towards the rays, by degrees on risers seen obliquely far off.
+   as in 5.
 8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
    90 deg: its edges run away from the camera, along the image columns, where column
    walks cross none. Walking along the image rows instead: descending, its nosings are
@@ -891,16 +889,10 @@ class GeometricDetector:
         risers = [p[_in_riser_band(dz, k, rise) & (np.abs(s - mode) <= 1.5 * tol), :2]
                   for k, mode in enumerate(modes)]
         heading = _heading_deg(travel)
-        groups = [g for g in risers if len(g) >= self.min_edge_points]
-        lines = _edge_lines(groups, window_m=tol, angles_deg=(heading - 10.0, heading + 10.0))
+        lines = _edge_lines([g for g in risers if len(g) >= self.min_edge_points],
+                            window_m=tol, angles_deg=(heading - 10.0, heading + 10.0))
         if lines is not None:
             travel = lines[0] if lines[0][0] > 0 else -lines[0]
-            # The lines' principal axes lean towards the rays, along which the range
-            # noise lies: by degrees on risers seen obliquely far off. Refined where that
-            # noise is even (in inverse range), on the lines' inliers.
-            refined = _disparity_heading([g[m] for g, m in zip(groups, lines[1])],
-                                         _heading_deg(travel), 6.0)
-            travel = travel if refined is None else refined
             s = p[:, :2] @ travel
             best = finer(best, s)
             if best is None:
@@ -1615,52 +1607,6 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     r, c = np.nonzero(change)
     src_row = h - 1 - prev[r, c]
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
-
-
-def _disparity_heading(groups: list[np.ndarray], heading_deg: float, span_deg: float,
-                       step_deg: float = 0.5) -> np.ndarray | None:
-    """The travel direction (unit, floor-frame xy) of parallel vertical planes seen by
-    a camera above the origin, from their points (``groups``: (N, 2) floor-frame xy (m)
-    per plane), within ``span_deg`` of ``heading_deg``. A stereo camera's range noise
-    lies along its rays and is constant in inverse range (disparity): a plane at
-    distance c along heading h has 1 / r = cos(phi - h) / c at bearing phi, exact in phi
-    and as noisy at every range, so h is fitted there (least squares, one c per plane,
-    ``step_deg`` apart, then a parabola), not in xy, where the noise pulls lines towards
-    the rays. None without two planes of 10 points."""
-    groups = [g for g in groups if len(g) >= 10]
-    if len(groups) < 2:
-        return None
-    h = np.radians(heading_deg + np.arange(-span_deg, span_deg + 1e-9, step_deg))
-    cos_h, sin_h = np.cos(h), np.sin(h)
-    p = np.concatenate(groups).astype(float)
-    plane = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
-    r = np.hypot(p[:, 0], p[:, 1])
-    u, cos_phi, sin_phi = 1.0 / r, p[:, 0] / r, p[:, 1] / r
-
-    def fit(keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Squared residuals summed over the kept points, per candidate h (H,), and
-        each plane's 1 / c ((planes, H)): cos(phi - h) expanded, every sum is one of
-        five per plane."""
-        def per_plane(x):
-            return np.bincount(plane[keep], x[keep], minlength=len(groups))[:, None]
-        ug = per_plane(u * cos_phi) * cos_h + per_plane(u * sin_phi) * sin_h
-        gg = (per_plane(cos_phi * cos_phi) * cos_h ** 2 + per_plane(sin_phi * sin_phi) * sin_h ** 2
-              + 2.0 * per_plane(cos_phi * sin_phi) * cos_h * sin_h)
-        return (per_plane(u * u) - ug * ug / gg).sum(axis=0), ug / gg
-
-    total, scale = fit(np.ones(len(p), dtype=bool))
-    i = int(np.argmin(total))
-    # Once more without the worst 10 % (a nosing's or a stringer's points): the noise
-    # is the same on every plane, so they are ranked together.
-    off = np.abs(u - scale[plane, i] * (cos_phi * cos_h[i] + sin_phi * sin_h[i]))
-    total, _ = fit(off <= np.quantile(off, 0.9))
-    i = int(np.argmin(total))
-    best = h[i]
-    if 0 < i < len(h) - 1:
-        a, b, c = total[i - 1:i + 2]
-        if a - 2 * b + c > 0:
-            best += 0.5 * (a - c) / (a - 2 * b + c) * np.radians(step_deg)
-    return np.array([np.cos(best), np.sin(best)])
 
 
 def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False,
