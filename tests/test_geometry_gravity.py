@@ -138,10 +138,11 @@ def test_plane_refinement_keeps_up_within_the_normals_own_error():
 def test_gravity_in_twice_the_noise_from_the_floors_plane():
     """Benchmark scenes (seed 2026) in twice a D435's noise, without an IMU: in frame 229
     the mean of the floor's normals lay 6 deg off, the floor was measured 12 cm high
-    (1.39 m below a camera 1.52 m up) and the flight down 1.4 m ahead was missed; in
-    frame 280 a flight up had two of its four steps counted. Refined by the floor's
-    plane, the camera height is right within 3 cm and the flight is down (229), and all
-    four steps up are counted (280)."""
+    (1.39 m below a camera 1.52 m up) and nothing was found down; in frame 280 a flight
+    up had two of its four steps counted. Refined by the floor's plane, the camera height
+    is right within 3 cm and the frame is down (229: the floor's drop-off 4.2 m ahead; the
+    flight's first, 10 cm nosings 1.4 m ahead are still missed), and all four steps up are
+    counted (280)."""
     sim = generate.render_frame(2026, 229, "mixed", sensor="d435-noisy")
     report = GeometricDetector().detect(sim.frame)
     assert report.extra["gravity"] == "estimated"

@@ -13,6 +13,9 @@ _MAX_PITCH_UP_DEG, _MAX_PITCH_DOWN_DEG, _MAX_ROLL_DEG = 20.0, 85.0, 30.0
 # A largest family that would pitch the camera over 60 deg down yields to a perpendicular
 # one that pitches it under 30 deg with at least a quarter of its votes (estimate_up).
 _STEEP_PITCH_DOWN_DEG, _LEVEL_PITCH_DOWN_DEG, _FLOOR_SHARE_OF_STEEP = 60.0, 30.0, 0.25
+# The plane refinement (plane_refined_up): heights binned this finely, and no plane from
+# fewer points.
+_HEIGHT_BIN_M, _MIN_PLANE_POINTS = 0.02, 50
 
 
 def _pitch_down_deg(up: np.ndarray) -> np.ndarray:
@@ -112,10 +115,10 @@ def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
     ok = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
     p = points[ok].astype(float)
     p = p[normals[ok] @ up > np.cos(np.radians(inlier_deg))]
-    if len(p) < 50:
+    if len(p) < _MIN_PLANE_POINTS:
         return up
     height = p @ up
-    counts = np.bincount(((height - height.min()) / 0.02).astype(np.intp)).astype(float)
+    counts = np.bincount(((height - height.min()) / _HEIGHT_BIN_M).astype(np.intp))
     weight = 1.0 / np.maximum(p[:, 2], 0.1) ** 4
     best, best_count = up, 0
     # Three seeds, the most common heights apart: seen through a tilted "up", a compact
@@ -125,10 +128,10 @@ def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
             break
         seed = int(np.argmax(counts))
         counts[max(0, seed - 2):seed + 3] = 0
-        on = np.abs(height - (height.min() + 0.02 * (seed + 0.5))) < band_m
+        on = np.abs(height - (height.min() + _HEIGHT_BIN_M * (seed + 0.5))) < band_m
         refined = None
         for _ in range(rounds):
-            if on.sum() < 50:
+            if on.sum() < _MIN_PLANE_POINTS:
                 break
             q, w = p[on], weight[on]
             centre = w @ q / w.sum()
@@ -138,11 +141,8 @@ def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
             on = np.abs((p - centre) @ refined) < trim_m
         if refined is not None and on.sum() > best_count:
             best, best_count = refined, int(on.sum())
-    refined = best
-    turn = np.degrees(np.arccos(np.clip(refined @ up, -1.0, 1.0)))
-    if turn < min_turn_deg or turn > max_turn_deg:
-        return up
-    return refined
+    turn = np.degrees(np.arccos(np.clip(best @ up, -1.0, 1.0)))
+    return up if turn < min_turn_deg or turn > max_turn_deg else best
 
 
 def frame_up(gravity, grid: np.ndarray | None, smooth_px: int = 5
