@@ -269,6 +269,21 @@ def test_far_risers_heading_is_refitted_to_the_risers_found(index):
                                                                 abs=0.15)
 
 
+@pytest.mark.parametrize("index", [119, 536])
+def test_far_risers_are_followed_though_noise_spreads_the_next_one_into_them(index):
+    """Benchmark frames (seed 2026), flights up 3.8 and 5.6 m away (a flared one, one with
+    a landing): range noise spreads each next riser, one run on, into the last one's
+    distance, which passed for a wall standing on past its top and ended the flight after
+    two and three of its six and five steps. Every step is counted now."""
+    sim = generate.render_frame(2026, index, "mixed")
+    report = GeometricDetector().detect(sim.frame)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert report.stairs.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.03)
+
+
 @pytest.mark.parametrize("index", [408, 101])
 def test_ascending_flight_is_followed_across_its_landing(index):
     """Benchmark frames (seed 2026) of flights up with a landing, 1.0 m (levels) and 5.7 m

@@ -1275,12 +1275,17 @@ class GeometricDetector:
                 return None  # the riser runs out of the image: its nosing is unseen
             median, se = _median_se(sb[box])
             if up:
-                # A riser ends one rise up; a wall or a door at its distance goes on (the
-                # next riser, one run on, stays out: far off, range noise spreads it into
-                # the search window).
-                near = np.abs(sb - median) < 0.25 * run
-                above = near & (zb > level + 1.2 * rise) & (zb < level + 1.8 * rise)
-                if above.sum() > 0.3 * count:
+                # A riser ends one rise up; a wall or a door at its distance goes on. Far
+                # off, range noise spreads the next riser, one run on, into this one's
+                # distance too: the band above is a wall's only where its points, taken
+                # from half a run before to one and a half beyond, centre nearer this
+                # riser than the next.
+                k0, k1 = np.searchsorted(s, [median - 0.5 * run, median + 1.5 * run])
+                za, sa = z[k0:k1], s[k0:k1]
+                above = (za > level + 1.2 * rise) & (za < level + 1.8 * rise)
+                near = np.abs(sa - median) < 0.25 * run
+                if (np.count_nonzero(above & near) > 0.3 * count
+                        and _median(sa[above]) < median + 0.5 * run):
                     return None
             found = (_quantiles(sb[box], (0.1,))[0] if open_riser else median if up
                      else _quantiles(sb[box], (0.95,))[0])
