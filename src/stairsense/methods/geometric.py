@@ -1194,7 +1194,8 @@ class GeometricDetector:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
-        show risers only); descending, the visible strip of the last tread, whose far
+        show risers only), each band starting where the riser before it was measured to
+        end; descending, the visible strip of the last tread, whose far
         end is the next nosing. The run comes from the edges found, or for a single
         ascending edge from the riser band that best fits one. ``floor_grid``: the
         frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN compares False: those
@@ -1294,6 +1295,21 @@ class GeometricDetector:
                 return None
             return Edge(found, se, lateral, count)
 
+        def riser_bottom(distance: float) -> float:
+            """Where the (closed) riser found at ``distance`` begins, measured: the middle
+            of its points' heights (3rd to 97th percentile: the treads below and above it
+            lie at its ends) less half a rise, within 0.3 R of ``level``. A rise measured a
+            centimetre high or low would otherwise move the bands off the risers by as
+            much per step; far flights lose their upper steps so."""
+            i, j = np.searchsorted(s, [distance - 0.35 * run, distance + 0.35 * run])
+            zr = z[i:j]
+            if np.count_nonzero(in_riser_band(zr)) < self.min_extension_points:
+                return level  # an open riser: only the treads show
+            zr = zr[(zr > level - 0.3 * rise) & (zr < level + 1.3 * rise)]
+            bottom, top = _quantiles(zr, (0.03, 0.97))
+            return level + float(np.clip(0.5 * (bottom + top) - level - 0.5 * rise,
+                                         -0.3 * rise, 0.3 * rise))
+
         extended = list(edges)
         while len(extended) < 40:
             last = extended[-1].distance_m
@@ -1312,6 +1328,8 @@ class GeometricDetector:
             if edge is None:
                 break
             extended.append(edge)
+            if up:
+                level = riser_bottom(edge.distance_m)
             level += rise if up else -rise
         return {**model, "edges": extended}
 
