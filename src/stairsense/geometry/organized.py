@@ -40,14 +40,15 @@ def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
     :func:`grid_points` makes them, do not count and stay NaN). Step edges run along rows,
     so this lowers noise without mixing treads and risers, which are stacked in columns."""
     valid = np.isfinite(grid[..., 0])
-    filled = np.nan_to_num(grid, nan=0.0)  # invalid points are NaN in every coordinate
+    filled = np.array(grid, dtype=np.float32)  # a copy, its NaNs (invalid points) zeroed
+    cv2.patchNaNs(filled.reshape(len(filled), -1), 0.0)  # in place; far faster than NumPy's
     kernel = (width, 1)
     total = cv2.boxFilter(filled, -1, kernel, normalize=False, borderType=cv2.BORDER_CONSTANT)
     count = cv2.boxFilter(valid.astype(np.float32), -1, kernel, normalize=False,
                           borderType=cv2.BORDER_CONSTANT)
     count[~valid] = np.nan  # invalid points stay invalid (cheaper on the count than after)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return total / count[..., None]
+        return np.divide(total, count[..., None], out=total)
 
 
 def row_differences(grid: np.ndarray, gap: int = 1) -> np.ndarray:
