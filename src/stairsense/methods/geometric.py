@@ -112,6 +112,7 @@ import functools
 import itertools
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 from scipy.special import expit
 
@@ -274,8 +275,10 @@ class GeometricDetector:
             return none("the camera looks straight up or down: the floor frame's forward "
                         "axis (the optical axis on the floor) is undefined")
         rotation = floor_from_camera_rotation(-up)
-        raw = cam @ rotation.T.astype(np.float32)
-        pts = cam_smooth @ rotation.T.astype(np.float32)
+        # cv2.transform: one C pass, several times faster than a float32 matmul here.
+        rotation32 = rotation.astype(np.float32)
+        raw = cv2.transform(cam, rotation32)
+        pts = cv2.transform(cam_smooth, rotation32)
         diff = row_differences(pts, 1)
         d_xy = _norm_xy(diff)
         d_z = np.abs(diff[..., 2])
