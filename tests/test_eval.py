@@ -90,6 +90,7 @@ def test_geometry_errors_on_stairs_of_the_right_direction():
     assert g["first_step_distance_cm"]["mae"] == pytest.approx(20.0)
     assert g["first_step_distance_within_3m_cm"] == pytest.approx(
         {"frames": 1, "mae": 10.0, "median": 10.0})
+    assert g["heading_within_3m_deg"] == pytest.approx({"frames": 1, "mae": 3.0, "median": 3.0})
     assert g["heading_deg"]["mae"] == pytest.approx(4.0)
     assert g["heading_deg"]["median"] == pytest.approx(4.0)
     for direction in ("up", "down"):

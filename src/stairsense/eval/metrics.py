@@ -203,8 +203,8 @@ def uncertainty_coverage(matched: Sequence[tuple[StairModel, StairModel]],
 def geometry_errors(pairs: Sequence[Pair]) -> dict:
     """Absolute errors of the stair model on frames where truth and prediction are stairs
     of the same direction (``frames``): per quantity of :data:`GEOMETRY_ERRORS` (each on
-    the frames where both values are known), the first-step distance again on stairs at
-    most :data:`NEAR_DISTANCE_M` away, the riser height per direction, the fraction
+    the frames where both values are known), the first-step distance and heading again on
+    stairs at most :data:`NEAR_DISTANCE_M` away, the riser height per direction, the fraction
     of frames with the exact step count, and the coverage of the reported stds
     (:func:`uncertainty_coverage`, per quantity of :data:`UNCERTAINTIES`)."""
     matched = [(p.stairs, t.stairs) for p, t in pairs
@@ -215,6 +215,8 @@ def geometry_errors(pairs: Sequence[Pair]) -> dict:
             if t.first_step is not None and t.first_step.distance_m <= NEAR_DISTANCE_M]
     errors[f"first_step_distance_within_{NEAR_DISTANCE_M:g}m_cm"] = error_stats(
         _abs_errors(near, _first_step_distance_m, M_TO_CM))
+    errors[f"heading_within_{NEAR_DISTANCE_M:g}m_deg"] = error_stats(
+        _abs_errors(near, _first_step_heading_deg, 1.0))
     riser_of, riser_scale = GEOMETRY_ERRORS["riser_height_cm"]
     by_direction = {direction: {"riser_height_cm": error_stats(_abs_errors(
         [(p, t) for p, t in matched if t.direction == direction], riser_of, riser_scale))}
