@@ -4,6 +4,7 @@ tables, the benchmark's parts, and ``stairsense eval`` / ``bench`` end to end.""
 import json
 import subprocess
 import sys
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -280,6 +281,31 @@ def test_benchmark_per_resolution():
     assert result["method"] == ConstantDetector.name
 
 
+class SlowingDetector(ConstantDetector):
+    """Every third call, from the second on, takes 30 ms (a busy machine); the others 1 ms."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def detect(self, frame):
+        self.calls += 1
+        time.sleep(0.001 if self.calls % 3 != 2 else 0.03)  # the warm-up is call 1
+        return super().detect(frame)
+
+
+def test_benchmark_keeps_each_frames_fastest_of_its_repeats():
+    """Three frames timed three times each after the warm-up: one run in three is slow
+    (30 ms, as if the machine were busy); the fastest runs are about 1 ms."""
+    detector = SlowingDetector()
+    timings = bench.time_detector(detector, frames_of((4, 3), (4, 3), (4, 3)), repeats=3)
+    assert detector.calls == 1 + 3 * 3
+    assert len(timings) == 3
+    assert all(t[bench.WALL_STAGE] < 20.0 for t in timings)
+    assert all(t["total"] == ConstantDetector.total_ms for t in timings)
+    once = bench.time_detector(SlowingDetector(), frames_of((4, 3), (4, 3), (4, 3)))
+    assert max(t[bench.WALL_STAGE] for t in once) >= 30.0
+
+
 def test_single_thread_environment():
     assert bench.is_single_threaded(bench.SINGLE_THREAD_ENV)
     assert not bench.is_single_threaded({**bench.SINGLE_THREAD_ENV, "OMP_NUM_THREADS": "4"})
@@ -287,7 +313,7 @@ def test_single_thread_environment():
 
 def test_bench_command_line_reproduces_the_arguments(tmp_path):
     argv = ["bench", "--data", str(tmp_path), "--method", "x", "--n", "5", "--seed", "3",
-            "--json", str(tmp_path / "b.json")]
+            "--repeats", "4", "--json", str(tmp_path / "b.json")]
     for extra in ([], ["--model", str(tmp_path / "m.onnx")]):
         args = build_parser("bench").parse_args(argv + extra)
         assert build_parser("bench").parse_args(["bench", *command_line(args)]) == args

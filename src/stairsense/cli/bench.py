@@ -4,8 +4,9 @@ and peak memory.
 Frames come from ``--data`` (any folder ``stairsense eval`` accepts; its first N frames
 with ``--n``), else from ``stairsense sim`` (preset mixed) run in a subprocess: N frames
 at 640x480 and N at 848x480 into a temporary folder. All frames are loaded first; then per
-resolution one untimed warm-up call, one timed pass and one untimed pass under
-``tracemalloc``. Rows: ``detect_wall`` (the wall time of each detect call, measured
+resolution one untimed warm-up call, one timed pass (with ``--repeats K``, every frame
+timed K times and its fastest run kept: on a shared machine other load only adds time) and
+one untimed pass under ``tracemalloc``. Rows: ``detect_wall`` (the wall time of each detect call, measured
 here), ``total`` and the stages as the method reports them in ``timing_ms``.
 
 Single thread: the benchmark runs in a process whose environment sets OMP_NUM_THREADS,
@@ -53,12 +54,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "with --data, time only its first N frames")
     parser.add_argument("--seed", type=int_at_least(0), default=0, metavar="S",
                         help="simulator seed (default 0)")
+    parser.add_argument("--repeats", type=int_at_least(1), default=1, metavar="K",
+                        help="time every frame K times and keep its fastest run (default 1)")
     parser.add_argument("--json", type=Path, metavar="OUT", help="write the results here")
 
 
 def command_line(args: argparse.Namespace) -> list[str]:
     """The ``stairsense bench`` arguments that reproduce ``args``."""
-    argv = ["--method", args.method, "--seed", str(args.seed)]
+    argv = ["--method", args.method, "--seed", str(args.seed), "--repeats", str(args.repeats)]
     for option, value in (("--data", args.data), ("--model", args.model), ("--n", args.n),
                           ("--json", args.json)):
         if value is not None:
@@ -77,7 +80,9 @@ def summary(result: dict) -> str:
     resolutions = result["resolutions"]
     traced = ", ".join(f"{name} {number(r['tracemalloc_peak_mb'], 1)} MB"
                        for name, r in resolutions.items())
-    return "\n".join([f"method {result['method']}, one thread", "",
+    fastest = (f", each frame's fastest of {result['repeats']} runs"
+               if result["repeats"] > 1 else "")
+    return "\n".join([f"method {result['method']}, one thread{fastest}", "",
                       bench_table(resolutions), "",
                       f"tracemalloc peak during detect: {traced}",
                       (f"peak RSS of the process: {number(result['peak_rss_mb'], 1)} MB "
@@ -102,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"stairsense: error: {err}", file=sys.stderr)
                 return 1
             frames = [frame for folder in folders for frame in load_frames(folder)]
-    result = {**benchmark(detector, frames), "data": None if args.data is None else str(args.data),
+    result = {**benchmark(detector, frames, args.repeats), "data": None if args.data is None else str(args.data),
               "simulated": None if args.data is not None else list(BENCH_CAMERAS),
               "seed": args.seed, "threads_env": SINGLE_THREAD_ENV}
     print(summary(result))

@@ -84,16 +84,22 @@ def by_resolution(frames: Sequence[Frame]) -> dict[str, list[Frame]]:
     return {name: groups[name] for name in sorted(groups, key=pixels)}
 
 
-def time_detector(detector: Detector, frames: Sequence[Frame]) -> list[dict[str, float]]:
+def time_detector(detector: Detector, frames: Sequence[Frame],
+                  repeats: int = 1) -> list[dict[str, float]]:
     """Per frame, the detector's own ``timing_ms`` plus :data:`WALL_STAGE`, after one
-    untimed warm-up call on the first frame."""
+    untimed warm-up call on the first frame. With ``repeats`` > 1 every frame is
+    detected that many times and the run of least wall time kept: on a shared machine
+    other load only ever adds time, so the fastest run is the frame's own cost."""
     detector.detect(frames[0])
     timings = []
     for frame in frames:
-        start = time.perf_counter()
-        report = detector.detect(frame)
-        wall_ms = (time.perf_counter() - start) * 1e3
-        timings.append({WALL_STAGE: wall_ms, **report.timing_ms})
+        runs = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            report = detector.detect(frame)
+            wall_ms = (time.perf_counter() - start) * 1e3
+            runs.append({WALL_STAGE: wall_ms, **report.timing_ms})
+        timings.append(min(runs, key=lambda run: run[WALL_STAGE]))
     return timings
 
 
@@ -117,18 +123,19 @@ def peak_rss_mb() -> float:
     return peak / (BYTES_PER_MB if sys.platform == "darwin" else 1024.0)
 
 
-def benchmark(detector: Detector, frames: Sequence[Frame]) -> dict:
+def benchmark(detector: Detector, frames: Sequence[Frame], repeats: int = 1) -> dict:
     """Per resolution of ``frames``: frame count, per stage median / p95 ms
     (:func:`timing_summary`; ``total`` and the stages as the detector reports them, and
-    :data:`WALL_STAGE`), and the ``tracemalloc`` peak MB; then the process's peak RSS
-    before detection (the frames loaded) and after it."""
+    :data:`WALL_STAGE`; of each frame's fastest of ``repeats`` runs, :func:`time_detector`),
+    and the ``tracemalloc`` peak MB; then the process's peak RSS before detection (the
+    frames loaded) and after it."""
     rss_loaded_mb = peak_rss_mb()
     resolutions = {}
     for name, group in by_resolution(frames).items():
-        timings = time_detector(detector, group)
+        timings = time_detector(detector, group, repeats)
         resolutions[name] = {"frames": len(group), "stages_ms": timing_summary(timings),
                              "tracemalloc_peak_mb": traced_peak_mb(detector, group)}
-    return {"method": detector.name, "resolutions": resolutions,
+    return {"method": detector.name, "repeats": repeats, "resolutions": resolutions,
             "peak_rss_before_detect_mb": rss_loaded_mb, "peak_rss_mb": peak_rss_mb()}
 
 
