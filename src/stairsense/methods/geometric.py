@@ -422,23 +422,24 @@ class GeometricDetector:
             idx = np.flatnonzero(flat & (np.abs(raw[..., 2]) < 2.6))  # NaN compares False
         if len(idx) < self.min_level_points:
             return [], None, 0.0
-        heights = raw.reshape(-1, 3)[idx, 2]
+        on_flat = raw.reshape(-1, 3)[idx]  # (N, 3): a copy, untilted alike (below)
+        heights = on_flat[:, 2]
         min_count = max(self.min_level_points, 0.002 * len(idx))
         peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
         total = np.zeros(2)
 
         def untilt(a: float, b: float) -> np.ndarray:
-            """Remove the slopes (a, b) from ``pts`` and ``raw``; the new level peaks."""
-            for grid in (pts, raw):
+            """Remove the slopes (a, b) from ``pts``, ``raw`` and ``on_flat``; the new
+            level peaks."""
+            for grid in (pts, raw, on_flat):
                 grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
             total[:] += a, b
-            return _histogram_peaks(raw.reshape(-1, 3)[idx, 2], LEVEL_BIN_M, 1.5, min_count,
-                                    0.05)
+            return _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
 
         # Pooled tilt: one (a, b) slope for all levels, removing the IMU's few tenths of a
         # degree (heights of far levels would otherwise drift by ~1 cm per metre). Two
         # slopes: a quarter of the points suffices.
-        q = raw.reshape(-1, 3)[idx[::4]]
+        q = on_flat[::4]
         a, b = _pooled_tilt(q, _assign(q[:, 2], peaks, self.level_tolerance_m), len(peaks))
         if 0.0 < np.degrees(np.arctan(np.hypot(a, b))) < 4.0:
             peaks = untilt(a, b)
@@ -450,7 +451,7 @@ class GeometricDetector:
             # lie on), fitted alone as a plane, corrects what remains, where that is
             # FLOOR_TILT_MIN_DEG or more (less is within the fit's own noise). Without an
             # IMU, gravity was fitted to these planes already.
-            q = raw.reshape(-1, 3)[idx[::4]]
+            q = on_flat[::4]
             lab = _assign(q[:, 2], peaks, self.level_tolerance_m)
             lo_h, hi_h = self.camera_height_range_m
             floor_like = np.append((-peaks >= lo_h) & (-peaks <= hi_h), False)
@@ -462,7 +463,6 @@ class GeometricDetector:
                     a, b = _plane_slopes(near, 0.02)
                     if FLOOR_TILT_MIN_DEG <= np.degrees(np.arctan(np.hypot(a, b))) < 4.0:
                         peaks = untilt(a, b)
-        heights = raw.reshape(-1, 3)[idx, 2]
         tilt = float(np.degrees(np.arctan(np.hypot(*total))))
         lab = _assign(heights, peaks, self.level_tolerance_m)
         on = lab >= 0
