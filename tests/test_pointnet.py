@@ -261,11 +261,17 @@ def test_model_loading_refuses_bad_files(tmp_path):
         [onnx.helper.make_node("Identity", ["points"], ["logits"])], "g",
         [onnx.helper.make_tensor_value_info("points", onnx.TensorProto.FLOAT, [1, 3])],
         [onnx.helper.make_tensor_value_info("logits", onnx.TensorProto.FLOAT, [1, 3])])
+    # A released opset and IR version that onnxruntime runs: make_model's defaults follow
+    # the onnx package, whose newest opset onnxruntime may not support yet.
+    def make_model(graph):
+        return onnx.helper.make_model(graph, opset_imports=[onnx.helper.make_opsetid("", 17)],
+                                      ir_version=8)
+
     plain = tmp_path / "plain.onnx"
-    onnx.save(onnx.helper.make_model(graph), plain)
+    onnx.save(make_model(graph), plain)
     with pytest.raises(InputError, match="metadata lacks 'stairsense'"):
         PointNetModel.load(plain)
-    proto = onnx.helper.make_model(graph)
+    proto = make_model(graph)
     entry = proto.metadata_props.add()
     entry.key, entry.value = "stairsense", PointNetModel.metadata(CloudParams(), CLASSES, 1.0, {})
     wrong_shape = tmp_path / "shape.onnx"
