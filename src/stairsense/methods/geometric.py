@@ -1664,24 +1664,25 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     score = (hist[..., :-1] + hist[..., 1:]).max(axis=2).sum(axis=0)
     best = normals[int(np.argmax(score))]
     normal = best
-    masks = []
+    points = np.concatenate(groups).astype(float)
     for _ in range(2):
-        masks = []
-        cov = np.zeros((2, 2))
-        for i, g in enumerate(groups):
-            s = g @ normal
-            centre = _densest(s, window_m, 0.3 if nearest_first and i == 0 else None)
-            m = np.abs(s - centre) <= window_m
-            masks.append(m)
-            if m.sum() >= 2:
-                on = g[m]
-                c = on - on.mean(axis=0)
-                cov += c.T @ c
-        vals, vecs = np.linalg.eigh(cov)
+        s = points @ normal
+        centres = _densest_per_group(s, group, starts, window_m,
+                                     0.3 if nearest_first else None)
+        inlier = np.abs(s - centres[group]) <= window_m
+        # Each group's inliers centred on their own mean (groups of fewer than two left
+        # out), pooled into one scatter matrix.
+        n_in = np.bincount(group, inlier, minlength=len(groups))
+        pooled = inlier & (n_in >= 2)[group]
+        g_in, p_in = group[pooled], points[pooled]
+        means = np.stack([np.bincount(g_in, p_in[:, k], minlength=len(groups))
+                          for k in range(2)], axis=1) / np.maximum(n_in, 1)[:, None]
+        c = p_in - means[g_in]
+        vals, vecs = np.linalg.eigh(c.T @ c)
         if vals[1] <= 4.0 * vals[0]:
             return None  # not elongated: no line
         normal = vecs[:, 0] if vecs[:, 0] @ best > 0 else -vecs[:, 0]
-    return normal, masks
+    return normal, np.split(inlier, starts[1:])
 
 
 def _best_comb(values: list[np.ndarray], runs: list[float], half_width: float,
@@ -1739,6 +1740,30 @@ def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None)
     # The median of the sorted window, without np.median's overhead (called per group).
     half, odd = divmod(int(hi[i]) - i, 2)
     return float(ss[i + half] if odd else 0.5 * (ss[i + half - 1] + ss[i + half]))
+
+
+def _densest_per_group(s: np.ndarray, group: np.ndarray, starts: np.ndarray, window_m: float,
+                       first_nearest_share: float | None = None) -> np.ndarray:
+    """:func:`_densest` of every group of the (N,) values ``s`` at once (``group``: (N,)
+    group index, non-decreasing; ``starts``: each group's first index; no group empty),
+    with ``first_nearest_share`` for the first group only. Sorted by (group, value) as
+    complex numbers, which NumPy orders lexicographically, so that each window's count is
+    one search with no rounding across groups."""
+    order = np.lexsort((s, group))
+    ss = s[order]
+    key = group + 1j * ss
+    hi = np.searchsorted(key, group + 1j * (ss + window_m), side="right")
+    counts = hi - np.arange(len(ss))
+    most = np.maximum.reduceat(counts, starts)
+    needed = most.astype(float)
+    if first_nearest_share is not None:
+        needed[0] = min(most[0], max(3, first_nearest_share * most[0]))
+    # The first index of each group reaching its count (argmax takes the first maximum).
+    hits = np.flatnonzero(counts >= needed[group])
+    i = hits[np.searchsorted(group[hits], np.arange(len(starts)))]
+    half, odd = np.divmod(hi[i] - i, 2)
+    upper = ss[i + half]
+    return np.where(odd == 1, upper, 0.5 * (ss[i + half - 1] + upper))
 
 
 def _norm_xy(v: np.ndarray) -> np.ndarray:
