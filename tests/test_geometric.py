@@ -12,6 +12,7 @@ import pytest
 from stairsense.geometry import depth_to_points, rotation_from_pitch_roll
 from stairsense.io import load_frame, read_depth
 from stairsense.methods import GeometricDetector, get_detector
+from stairsense.methods.geometric import _densest, _densest_per_group
 from stairsense.sim import generate, scenes
 from stairsense.sim.render import CameraPose, Renderer
 from stairsense.sim.sensor import D435Sensor, IdealSensor
@@ -104,6 +105,24 @@ def test_uncertainty_model_widens_the_stds_not_the_report():
                                                             0.004))
     assert replace(wide, riser_height_std_m=None, tread_depth_std_m=None) == replace(
         plain, riser_height_std_m=None, tread_depth_std_m=None)
+
+
+def test_densest_windows_of_all_groups_at_once_equal_those_group_by_group():
+    """The batched densest-window search that the line refinement uses gives, for random
+    groups (1-60 values on a 1 mm grid, so that windows tie), exactly the centres of the
+    group-by-group search, with the nearest-share rule on the first group or none."""
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        sizes = rng.integers(1, 60, rng.integers(1, 8))
+        groups = [np.round(rng.normal(rng.normal(0.0, 2.0), rng.uniform(0.01, 0.3), n), 3)
+                  for n in sizes]
+        group = np.repeat(np.arange(len(sizes)), sizes)
+        starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        for share in (None, 0.3):
+            expected = [_densest(g, 0.04, share if i == 0 else None)
+                        for i, g in enumerate(groups)]
+            assert np.array_equal(_densest_per_group(np.concatenate(groups), group, starts,
+                                                     0.04, share), expected)
 
 
 def test_open_risers_first_step_is_the_first_nosing():
