@@ -1633,7 +1633,7 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     confirm = np.full_like(lab, -1)
     confirm[:-1] = lab[1:]
     change = (lab >= 0) & (prev_lab >= 0) & (prev_lab != lab) & (confirm == lab)
-    r, c = np.nonzero(change)
+    r, c = _nonzero_2d(change)
     src_row = h - 1 - prev_key[r, c] // n
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
@@ -1766,6 +1766,12 @@ def _densest_per_group(s: np.ndarray, group: np.ndarray, starts: np.ndarray, win
     return np.where(odd == 1, upper, 0.5 * (ss[i + half - 1] + upper))
 
 
+def _nonzero_2d(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, cols) of the True entries of the (h, w) ``mask``, as ``np.nonzero`` gives
+    them (row-major order), several times faster for a sparse 2-D mask."""
+    return np.divmod(np.flatnonzero(mask), mask.shape[1])
+
+
 def _norm_xy(v: np.ndarray) -> np.ndarray:
     """(...) horizontal length of (..., 3) floor-frame vectors (``np.hypot`` is several
     times slower on large float32 grids)."""
@@ -1805,7 +1811,7 @@ def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray, sigma_xy: np.ndarr
         advance = far - near
         least = np.maximum(0.06, np.minimum(0.1 * near, 6.0 * sigma_xy[2:]))
         jump = (advance > least) & (pts[:-2, :, 2] < pts[2:, :, 2] - 0.03)
-        rows, cols = np.nonzero(jump)
+        rows, cols = _nonzero_2d(jump)
         strict = advance[rows, cols] > 0.1 * near[rows, cols]
         loose = np.flatnonzero(~strict)
         r, c = rows[loose], cols[loose]
@@ -1832,7 +1838,7 @@ def _sideways_drops(grid: np.ndarray, flat: np.ndarray) -> np.ndarray:
         with np.errstate(invalid="ignore"):
             jump = ((horizontal[far] > horizontal[near] + 0.02)
                     & (z[far] < z[near] - SIDEWAYS_DROP_M) & flat[near])
-        rows, cols = np.nonzero(jump)
+        rows, cols = _nonzero_2d(jump)
         found.append(grid[rows, cols + offset])
     return np.concatenate(found).astype(float)
 
