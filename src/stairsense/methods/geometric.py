@@ -467,9 +467,9 @@ class GeometricDetector:
         lab = _assign(heights, peaks, self.level_tolerance_m)
         on = lab >= 0
         n = len(peaks)
-        lab_on = lab[on]
+        lab_on = np.compress(on, lab)
         count = np.bincount(lab_on, minlength=n).astype(float)
-        z = heights[on].astype(float)
+        z = np.compress(on, heights).astype(float)
         mean = np.bincount(lab_on, z, minlength=n) / np.maximum(count, 1)
         var = np.bincount(lab_on, z * z, minlength=n) / np.maximum(count, 1) - mean ** 2
         # Standard error inflated by 1.25 for the noise correlation along rows.
@@ -477,7 +477,7 @@ class GeometricDetector:
                         int(count[k])) for k in range(n) if count[k] > 0]
         remap = np.cumsum(count > 0) - 1
         level_of = np.full(flat.shape, -1, dtype=np.int32)
-        level_of.reshape(-1)[idx[on]] = remap[lab_on]
+        level_of.reshape(-1)[np.compress(on, idx)] = remap[lab_on]
         return levels, level_of, tilt
 
     def _risers_stand(self, model: dict, pts: np.ndarray, steep: np.ndarray,
@@ -632,7 +632,8 @@ class GeometricDetector:
             travel = -travel
         side = np.array([-travel[1], travel[0]])
         height_of = {k: levels[j].height_m for j, k in chain}
-        vertical_pts = pts[vertical] if direction == "up" else None
+        vertical_pts = (np.compress(vertical.ravel(), pts.reshape(-1, 3), axis=0)
+                        if direction == "up" else None)
         found: dict[int, Edge] = {}
         for (number, xy, step), keep in zip(groups, inliers):
             if found:
@@ -840,7 +841,7 @@ class GeometricDetector:
         ``fx``: the focal length (px), for the noise.
         The flight is then followed over ``pts`` (:meth:`_extend`). None without at
         least three risers."""
-        p = pts[steep]
+        p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
         p = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)]  # NaN compares False
         if len(p) > 8000:  # plenty for the band statistics; keeps this stage cheap
@@ -1223,7 +1224,8 @@ class GeometricDetector:
         s = p[:, :2] @ travel.astype(np.float32)
         # Only points beyond the last edge can show the next one.
         keep = (t >= lat_lo) & (t <= lat_hi) & (s >= edges[-1].distance_m)
-        s, t, z = s[keep], t[keep], p[keep, 2]
+        # (np.compress: several times faster than boolean indexing on a whole grid.)
+        s, t, z = (np.compress(keep, a) for a in (s, t, p[:, 2]))
         order = np.argsort(s)
         s, t, z = s[order], t[order], z[order]
         if up:
