@@ -843,7 +843,7 @@ class GeometricDetector:
         least three risers."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
-        p = p[(dz > 0.02) & (dz < 16 * self.max_rise_m)]  # NaN compares False
+        p = np.compress((dz > 0.02) & (dz < 16 * self.max_rise_m), p, axis=0)  # NaN: False
         if len(p) > 8000:  # plenty for the band statistics; keeps this stage cheap
             p = p[np.linspace(0, len(p) - 1, 8000).astype(np.intp)]
         # One point per 3 cm voxel: near things (a post, a wall beside the camera) have
@@ -1152,7 +1152,8 @@ class GeometricDetector:
         dz = vertical_pts[:, 2] - model["levels"][0].height_m
         groups = []
         for k in range(first, first + 24):
-            group = vertical_pts[_in_riser_band(dz, k, rise), :2].astype(float)
+            group = np.compress(_in_riser_band(dz, k, rise), vertical_pts[:, :2],
+                                axis=0).astype(float)
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
@@ -1595,8 +1596,8 @@ def _pooled_tilt(p: np.ndarray, lab: np.ndarray, n_levels: int) -> tuple[float, 
     sel = lab >= 0
     if sel.sum() < 50:
         return 0.0, 0.0
-    lab = lab[sel]
-    q = p[sel]
+    lab = np.compress(sel, lab)
+    q = np.compress(sel, p, axis=0)
     counts = np.maximum(np.bincount(lab, minlength=n_levels), 1).astype(float)
     means = np.stack([np.bincount(lab, q[:, i], minlength=n_levels) / counts
                       for i in range(3)], axis=1)
@@ -2044,7 +2045,7 @@ def _riser_distance(vertical_pts, travel, side, distance, lateral, lo_h, hi_h):
     None if too few."""
     margin = 0.2 * (hi_h - lo_h)
     z = vertical_pts[:, 2]
-    p = vertical_pts[(z > lo_h + margin) & (z < hi_h - margin)]
+    p = np.compress((z > lo_h + margin) & (z < hi_h - margin), vertical_pts, axis=0)
     if len(p) < 8:
         return None
     s = p[:, :2] @ travel
