@@ -42,9 +42,11 @@ def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
     valid = np.isfinite(grid[..., 0])
     filled = np.array(grid, dtype=np.float32)  # a copy, its NaNs (invalid points) zeroed
     cv2.patchNaNs(filled.reshape(len(filled), -1), 0.0)  # in place; far faster than NumPy's
-    kernel = (width, 1)
-    total = cv2.boxFilter(filled, -1, kernel, normalize=False, borderType=cv2.BORDER_CONSTANT)
-    count = cv2.boxFilter(valid.astype(np.float32), -1, kernel, normalize=False,
+    # A separable filter of ones along rows: the window sums of a box filter, several
+    # times faster than cv2.boxFilter on three channels here; the counts from uint8.
+    ones, one = np.ones(width, np.float32), np.ones(1, np.float32)
+    total = cv2.sepFilter2D(filled, -1, ones, one, borderType=cv2.BORDER_CONSTANT)
+    count = cv2.boxFilter(valid.view(np.uint8), cv2.CV_32F, (width, 1), normalize=False,
                           borderType=cv2.BORDER_CONSTANT)
     count[~valid] = np.nan  # invalid points stay invalid (cheaper on the count than after)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -1586,7 +1586,7 @@ def _plane_slopes(p: np.ndarray, inlier_m: float, rounds: int = 3) -> tuple[floa
                               np.array([cx @ cz, cy @ cz]))
         if i + 1 < rounds:
             keep = np.abs(z - mz - a * (x - mx) - b * (y - my)) < inlier_m
-            xs, ys, zs = x[keep], y[keep], z[keep]
+            xs, ys, zs = (np.compress(keep, v) for v in (x, y, z))
     return a, b
 
 
