@@ -28,7 +28,11 @@ def _families(pitch_down_deg: float, floor: int, risers: int, seed: int = 0) -> 
 
 
 def _angle_deg(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.degrees(np.arccos(np.clip(a @ b, -1.0, 1.0))))
+    """The angle between two directions, exact for near-parallel ones whatever their
+    lengths (arccos of a dot product would give 0.02 deg between a float32-normalised
+    vector and itself)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.degrees(np.arctan2(np.linalg.norm(np.cross(a, b)), a @ b)))
 
 
 @pytest.mark.parametrize("pitch_down_deg", [0.0, 25.0, 50.0])
