@@ -422,7 +422,9 @@ class GeometricDetector:
             idx = np.flatnonzero(flat & (np.abs(raw[..., 2]) < 2.6))  # NaN compares False
         if len(idx) < self.min_level_points:
             return [], None, 0.0
-        on_flat = raw.reshape(-1, 3)[idx]  # (N, 3): a copy, untilted alike (below)
+        # (N, 3): a copy, untilted alike (below); np.take, several times faster than
+        # indexing by idx.
+        on_flat = np.take(raw.reshape(-1, 3), idx, axis=0)
         heights = on_flat[:, 2]
         min_count = max(self.min_level_points, 0.002 * len(idx))
         peaks = _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
