@@ -513,12 +513,14 @@ class GeometricDetector:
         if not ok.any():
             return None
         # A lookup table whose last entry (index -1: no level) is False.
-        lab = np.where(np.append(ok, False)[level_of], level_of, -1)[::-1]
+        lab = np.where(np.take(np.append(ok, False), level_of), level_of, -1)[::-1]
         has = lab >= 0
         first_row = np.argmax(has, axis=0)
         cols = np.flatnonzero(has.any(axis=0))
-        off_level = np.cumsum(valid[::-1] & (level_of[::-1] < 0), axis=0, dtype=np.int32)
-        at_feet = cols[off_level[first_row[cols], cols] <= FLOOR_SEEN_OVER * len(lab)]
+        # Per column, the valid points on no level up to its first row on one.
+        off_level = ((valid[::-1] & (level_of[::-1] < 0))
+                     & (np.arange(len(lab))[:, None] <= first_row)).sum(axis=0)
+        at_feet = cols[off_level[cols] <= FLOOR_SEEN_OVER * len(lab)]
         if len(at_feet):
             cols = at_feet
         votes = np.bincount(lab[first_row[cols], cols], minlength=len(levels))
