@@ -21,6 +21,14 @@ from stairsense.types import CameraIntrinsics, Frame
 CAM = generate.CAMERA_PRESETS["d435-848x480"]
 
 
+def detect_rendered(seed: int, index: int, preset: str = "mixed", **options):
+    """Frame ``index`` of the simulator's data set ``seed`` / ``preset`` (rendered afresh;
+    ``options`` as :func:`generate.render_frame` takes them) and the geometric detector's
+    report on it."""
+    sim = generate.render_frame(seed, index, preset, **options)
+    return sim, GeometricDetector().detect(sim.frame)
+
+
 def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17, tread_m=0.28,
                   distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3,
                   closed_risers=True, pitch_deg=None, **params):
@@ -140,8 +148,7 @@ def test_first_drop_is_the_stairwell_not_the_gallery_edge_beyond(index):
     """Frames of the benchmark set (seed 2026) where the floor around a stairwell ends again
     farther on and the stairwell's own edge is partly hidden (a person on the flight) or
     short: the first step is the nearer drop, where the user would step off."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.1)
@@ -152,8 +159,7 @@ def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
     """Benchmark frames (seed 2026) 0.8-1.9 m before a flight down whose lower treads hide
     under the floor's edge: the rays over it land far below, and the few flying pixels in
     the jump that agree on a shallow drop must not make it a kerb."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.05)
@@ -164,8 +170,7 @@ def test_spiral_flight_with_narrow_treads_in_view_is_up(index):
     """Benchmark frames (seed 2026) 0.8-2.3 m before spiral flights up: where the camera
     sees them, their treads narrow below a straight flight's (0.12-0.15 m between edge
     lines), and they are still stairs, at the right distance."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps >= 3
     assert report.stairs.first_step.distance_m == pytest.approx(
@@ -177,8 +182,7 @@ def test_risers_of_a_low_camera_are_found_beside_a_wall_at_a_riser_distance():
     up, sees risers and hardly any floor; the upper flight's side wall, one riser's
     distance away, fills every height band and outnumbers the second riser. The flight is
     up, at the right distance and rise."""
-    sim = generate.render_frame(2026, 406, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, 406)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps >= 3
     assert report.stairs.first_step.distance_m == pytest.approx(
@@ -193,8 +197,7 @@ def test_far_risers_are_found_past_the_walls_around_them(index):
     high, seen by their risers alone: the walls behind and beside the flight fill every
     height band and the far floor's noise the lowest, so the risers' bands made no flight
     (none before). Left out where they stand taller than risers, they do."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.extra["hypothesis"] == "risers"
@@ -214,8 +217,7 @@ def test_flight_seen_as_one_level_and_risers_above_is_a_flight_of_risers(index):
     flight of levels with one edge, which kept the risers' search from running: one step
     (at twice the rise, in frame 161). A flight of levels with one edge no longer does; the
     risers give the whole flight."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.extra["hypothesis"] == "risers"
@@ -232,8 +234,7 @@ def test_single_step_up_onto_a_few_points_seen_from_above_is_no_step(seed, index
     (seed 4, frame 62) were single steps up (confidence 0.84 and 0.96): the levels they
     lead up to hold 79 and 117 grid points, seen from 1.16 and 0.93 m above. A real
     step's upper level seen from above (a landing, a platform) holds thousands."""
-    sim = generate.render_frame(seed, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(seed, index)
     assert sim.truth.label == "none"
     assert report.label == "none"
     assert "a single step up onto a level of" in report.extra["reason"]
@@ -246,8 +247,7 @@ def test_single_step_onto_a_landing_and_a_low_cameras_first_tread_stay_steps(see
     holds about 9,500 grid points) and a flight's first tread seen from a camera 0.31 m
     above it, behind obstacles (obstacles frame 85: 49 points, a sliver at grazing view)
     are still steps up."""
-    sim = generate.render_frame(seed, index, preset)
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(seed, index, preset)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
                                                          abs=0.01)
@@ -262,8 +262,7 @@ def test_risers_outnumbering_a_share_of_the_noise_in_their_bands_are_a_flight(se
     and the range noise spread their bands, whose points outside the risers outnumbered
     twice those on them. A share of 0.3 of them is enough (the rise is still chosen by
     the stricter score); the flight is up at the true rise and run."""
-    sim = generate.render_frame(seed, index, preset)
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(seed, index, preset)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
@@ -277,8 +276,7 @@ def test_far_risers_heading_is_refitted_to_the_risers_found(index):
     """Benchmark frames (seed 2026), flights up 5.5-5.8 m away: the heading search over
     height slices is 8 deg off (frame 278) or chains only three risers (503); refitted
     to the risers it found, the heading is within 3 deg and five or more risers follow."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.stairs.first_step.heading_deg == pytest.approx(
@@ -294,8 +292,7 @@ def test_far_risers_are_followed_though_noise_spreads_the_next_one_into_them(ind
     a landing): range noise spreads each next riser, one run on, into the last one's
     distance, which passed for a wall standing on past its top and ended the flight after
     two and three of its six and five steps. Every step is counted now."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == truth.num_steps
@@ -311,8 +308,7 @@ def test_far_risers_bands_follow_the_risers_found_not_the_fitted_rise(index):
     8 steps counted). Each band now starts where the riser before it was measured to
     end; every step is counted, at its distance (within 5 cm and 2 % of it: the range
     noise at 7 m is about 20 cm)."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == truth.num_steps
@@ -326,8 +322,7 @@ def test_ascending_flight_is_followed_across_its_landing(index):
     """Benchmark frames (seed 2026) of flights up with a landing, 1.0 m (levels) and 5.7 m
     (risers alone) away: the risers beyond the landing are found and counted, and the
     tread depth stays the steps' own."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
     assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
@@ -340,8 +335,7 @@ def test_far_flight_is_followed_where_range_noise_spreads_the_next_riser(index, 
     noise spreads each riser's points into the band above it within the search window;
     those are the next riser's, one run on, not a wall's at this one's distance, so the
     flight is followed on (2 and 5 steps before)."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert at_least <= report.stairs.num_steps <= sim.truth.stairs.num_steps
     assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
@@ -355,9 +349,8 @@ def test_second_leg_of_an_l_shaped_flight_is_counted(index, first_leg, validator
     and are found along the image rows (up, by its treads, or by its risers alone where
     the treads lie above eye height: frame 214); they count as steps, each at its own
     distance (the truth's, within 6 cm), and the leg's heading is reported."""
-    sim = generate.render_frame(2026, index, "mixed")
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
-    report = GeometricDetector().detect(sim.frame)
     validator.validate(report.to_dict())
     assert report.label == sim.truth.label
     turned = [e for e in sim.truth.extra["truth"]["edges"] if e["visible"]][first_leg:]
@@ -375,8 +368,7 @@ def test_second_leg_of_an_l_shaped_flight_is_counted(index, first_leg, validator
 def test_straight_flight_in_noise_has_no_turned_leg():
     """Benchmark frame 292 (seed 2026) with twice the sensor noise: a straight flight down
     whose far treads' noise lined up across it at 57 deg; no second leg is made of it."""
-    sim = generate.render_frame(2026, 292, "mixed", sensor="d435-noisy")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, 292, sensor="d435-noisy")
     assert report.label == "down"
     assert "turned_leg" not in report.extra
     assert report.stairs.num_steps <= sim.truth.stairs.num_steps
@@ -387,8 +379,7 @@ def test_riser_running_out_of_the_image_is_not_counted(index):
     """Benchmark frames (seed 2026), flights up 1.5 and 3 m away whose next riser runs out
     of the top of the image: its nosing is unseen, so the truth does not count it, and
     neither does the report (one step too many before)."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
 
@@ -399,8 +390,7 @@ def test_lower_nosings_are_found_where_the_treads_beyond_close_in(index):
     spiral; 6, 10 and 5 steps): down the flight less and less of each lower tread hides
     behind the nosing before it, so its jump falls short of a tenth of the range; where
     it stands out of the noise it counts, and every step is found (1, 7 and 1 before)."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == truth.num_steps
@@ -412,16 +402,15 @@ def test_grazing_floor_beyond_a_far_kerb_makes_no_nosings():
     it, seen at a grazing angle, advances by 0.2-0.5 m from row to row with the noise
     (a looser rule for short jumps, four sigmas at any range, made a second nosing of
     it): it stays a kerb."""
-    sim = generate.render_frame(2026, 129, "mixed")
+    sim, report = detect_rendered(2026, 129)
     assert sim.truth.extra["truth"]["family"] == "kerb"
-    assert GeometricDetector().detect(sim.frame).label == "none"
+    assert report.label == "none"
 
 
 def _assert_far_drop_off(index: int) -> None:
     """Benchmark frame ``index`` (seed 2026) is down, one step near its distance (the
     frayed end is seen short of it), dropping at least the rise."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == 1
     assert report.stairs.first_step.distance_m == pytest.approx(
@@ -452,8 +441,7 @@ def test_holes_in_the_floor_do_not_pull_the_drop_off_nearer(index, tolerance_m):
     """Benchmark frames (seed 2026): drop-offs 2.4 and 2.9 m away. Holes in the floor
     (dropouts) make jumps that land on the floor again, short of its edge; the edge is
     where the jumps land a step or more below (5.3 and 10 cm short before)."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=tolerance_m)
@@ -468,9 +456,8 @@ def test_open_risers_are_followed_by_their_treads(seed, index):
     lies 7.9 m away, every edge within 8 cm of the true one, 1.4 % of its range beyond
     5.7 m (there an edge is the median of 10-16 points, each with 15-25 cm of range
     noise)."""
-    sim = generate.render_frame(seed, index, "mixed")
+    sim, report = detect_rendered(seed, index)
     assert sim.truth.extra["truth"]["build"]["closed_risers"] is False
-    report = GeometricDetector().detect(sim.frame)
     assert report.label == sim.truth.label == "up"
     true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
     found = [step.edge_distance_m for step in report.stairs.steps]
@@ -507,8 +494,7 @@ def test_far_floor_lifted_by_tilt_does_not_pass_for_a_ramp():
     where the tilt lifts it to the first tread's height; those floor-to-tread transitions
     made the ramp test (a long run between the floor and the next level) reject the
     flight, and it was reported down. Only transitions within reach count."""
-    sim = generate.render_frame(2026, 130, "mixed", sensor="ideal")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, 130, sensor="ideal")
     assert report.label == sim.truth.label == "up"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.03)
@@ -521,8 +507,7 @@ def test_drop_off_stands_alone_where_the_nosings_beyond_make_no_flight():
     five 0.20 m drops; the lower treads are out of sight and what the comb finds beyond
     the drop is no plausible flight. The drop-off alone is the hazard: down, at its
     distance, with its rise or a depth it drops at least (at most the flight's 1.0 m)."""
-    sim = generate.render_frame(2026, 225, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, 225)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == 1
     assert report.stairs.first_step.distance_m == pytest.approx(
@@ -539,8 +524,7 @@ def test_edge_found_on_the_next_edges_line_is_placed_from_the_others(index):
     """Benchmark frames (seed 2026) 0.3-0.9 m before flights up with landings, where the
     points of one edge pile up on the next edge's line: that edge is placed from the
     others, and the flight is counted in full from its first step."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == sim.truth.stairs.num_steps
     assert report.stairs.first_step.distance_m == pytest.approx(
@@ -553,8 +537,7 @@ def test_first_tread_filling_the_view_with_the_floor_beside_it(index):
     flights up (first risers 0.5 and 0.8 m away). The first tread fills the bottom of the
     view and the floor shows only beside and beyond it: the flight starts one step below
     that tread, the camera height is measured from the floor."""
-    sim = generate.render_frame(2026, index, "mixed")
-    report = GeometricDetector().detect(sim.frame)
+    sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.05)
@@ -568,9 +551,8 @@ def test_weak_nosing_beyond_a_lone_drop_off_is_no_second_step(index):
     drop-off is in view: a handful of points beyond it (a landing's far end) agree on a
     second nosing half a metre on. The report is the drop-off alone, with no tread
     depth made up from the false run."""
-    sim = generate.render_frame(2026, index, "mixed")
+    sim, report = detect_rendered(2026, index)
     assert sim.truth.stairs.num_steps == 1
-    report = GeometricDetector().detect(sim.frame)
     assert report.label == "down"
     assert report.stairs.num_steps == 1
     assert report.stairs.tread_depth_m is None
