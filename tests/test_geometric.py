@@ -115,10 +115,23 @@ def test_uncertainty_model_widens_the_stds_not_the_report():
         plain, riser_height_std_m=None, tread_depth_std_m=None)
 
 
-def test_densest_windows_of_all_groups_at_once_equal_those_group_by_group():
-    """The batched densest-window search that the line refinement uses gives, for random
-    groups (1-60 values on a 1 mm grid, so that windows tie), exactly the centres of the
-    group-by-group search, with the nearest-share rule on the first group or none."""
+def _densest_by_brute_force(values: np.ndarray, window_m: float, nearest_share=None) -> float:
+    """The densest window's median, from its definition: every value starts a window
+    [v, v + window_m]; the first (from the smallest) of those holding the most values, or
+    with ``nearest_share`` at least that share of the most (and 3)."""
+    v = np.sort(values)
+    counts = [int(np.count_nonzero((v >= x) & (v <= x + window_m))) for x in v]
+    need = max(counts) if nearest_share is None else min(max(counts),
+                                                         max(3, nearest_share * max(counts)))
+    i = next(k for k, c in enumerate(counts) if c >= need)
+    return float(np.median(v[i:i + counts[i]]))
+
+
+def test_densest_windows_of_all_groups_at_once_match_their_definition():
+    """The densest-window search of the line refinement, on random groups (1-60 values on a
+    1 mm grid, so that windows tie) all at once, with the nearest-share rule on the first
+    group or none, gives each group's centre by its definition; so does the single-group
+    form."""
     rng = np.random.default_rng(7)
     for _ in range(200):
         sizes = rng.integers(1, 60, rng.integers(1, 8))
@@ -127,10 +140,11 @@ def test_densest_windows_of_all_groups_at_once_equal_those_group_by_group():
         group = np.repeat(np.arange(len(sizes)), sizes)
         starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
         for share in (None, 0.3):
-            expected = [_densest(g, 0.04, share if i == 0 else None)
+            expected = [_densest_by_brute_force(g, 0.04, share if i == 0 else None)
                         for i, g in enumerate(groups)]
-            assert np.array_equal(_densest_per_group(np.concatenate(groups), group, starts,
-                                                     0.04, share), expected)
+            got = _densest_per_group(np.concatenate(groups), group, starts, 0.04, share)
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+            assert _densest(groups[0], 0.04, share) == pytest.approx(expected[0], abs=1e-12)
 
 
 def test_open_risers_first_step_is_the_first_nosing():

@@ -1735,27 +1735,22 @@ def _best_comb(values: list[np.ndarray], runs: list[float], half_width: float,
 
 
 def _densest(s: np.ndarray, window_m: float, nearest_share: float | None = None) -> float:
-    """Centre of the ``window_m``-wide interval holding the most values of ``s``; with
-    ``nearest_share``, of the nearest (smallest s) interval holding at least that share
-    of the most."""
-    ss = np.sort(s)
-    hi = np.searchsorted(ss, ss + window_m, side="right")
-    counts = hi - np.arange(len(ss))
-    i = int(np.argmax(counts))
-    if nearest_share is not None:
-        i = int(np.flatnonzero(counts >= min(counts[i], max(3, nearest_share * counts[i])))[0])
-    # The median of the sorted window, without np.median's overhead (called per group).
-    half, odd = divmod(int(hi[i]) - i, 2)
-    return float(ss[i + half] if odd else 0.5 * (ss[i + half - 1] + ss[i + half]))
+    """Centre (the median of its values) of the ``window_m``-wide interval holding the most
+    values of the (N,) ``s``; with ``nearest_share``, of the nearest (smallest s) interval
+    holding at least that share of the most (:func:`_densest_per_group` for one group)."""
+    return float(_densest_per_group(np.asarray(s), np.zeros(len(s), dtype=np.intp),
+                                    np.zeros(1, dtype=np.intp), window_m, nearest_share)[0])
 
 
 def _densest_per_group(s: np.ndarray, group: np.ndarray, starts: np.ndarray, window_m: float,
                        first_nearest_share: float | None = None) -> np.ndarray:
-    """:func:`_densest` of every group of the (N,) values ``s`` at once (``group``: (N,)
-    group index, non-decreasing; ``starts``: each group's first index; no group empty),
-    with ``first_nearest_share`` for the first group only. Sorted by (group, value) as
-    complex numbers, which NumPy orders lexicographically, so that each window's count is
-    one search with no rounding across groups."""
+    """Per group of the (N,) values ``s`` (``group``: (N,) group index, non-decreasing;
+    ``starts``: each group's first index; no group empty), the centre (the median of its
+    values) of the ``window_m``-wide interval holding most of the group's values, the
+    first such from the smallest; for the first group with ``first_nearest_share``, of
+    the nearest interval holding at least that share of the most (and 3). Sorted by
+    (group, value) as complex numbers, which NumPy orders lexicographically, so that each
+    window's count is one search with no rounding across groups."""
     order = np.lexsort((s, group))
     ss = s[order]
     key = group + 1j * ss
