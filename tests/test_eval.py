@@ -4,7 +4,6 @@ tables, the benchmark's parts, and ``stairsense eval`` / ``bench`` end to end.""
 import json
 import subprocess
 import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -281,29 +280,32 @@ def test_benchmark_per_resolution():
     assert result["method"] == ConstantDetector.name
 
 
-class SlowingDetector(ConstantDetector):
-    """Every third call, from the second on, takes 30 ms (a busy machine); the others 1 ms."""
+class ClockedDetector(ConstantDetector):
+    """Advances a fake clock by 30 ms on every third call from the second on (a busy
+    machine), by 1 ms on the others."""
 
-    def __init__(self):
+    def __init__(self, clock: list[float]):
+        self.clock = clock
         self.calls = 0
 
     def detect(self, frame):
         self.calls += 1
-        time.sleep(0.001 if self.calls % 3 != 2 else 0.03)  # the warm-up is call 1
+        self.clock[0] += 0.030 if self.calls % 3 == 2 else 0.001  # the warm-up is call 1
         return super().detect(frame)
 
 
-def test_benchmark_keeps_each_frames_fastest_of_its_repeats():
-    """Three frames timed three times each after the warm-up: one run in three is slow
-    (30 ms, as if the machine were busy); the fastest runs are about 1 ms."""
-    detector = SlowingDetector()
+def test_benchmark_keeps_each_frames_fastest_of_its_repeats(monkeypatch):
+    """Three frames timed three times each after the warm-up, on a fake clock: one run in
+    three takes 30 ms, the fastest of each frame 1 ms; timed once, a frame takes 30 ms."""
+    clock = [0.0]
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: clock[0])
+    detector = ClockedDetector(clock)
     timings = bench.time_detector(detector, frames_of((4, 3), (4, 3), (4, 3)), repeats=3)
     assert detector.calls == 1 + 3 * 3
-    assert len(timings) == 3
-    assert all(t[bench.WALL_STAGE] < 20.0 for t in timings)
+    assert [t[bench.WALL_STAGE] for t in timings] == pytest.approx([1.0, 1.0, 1.0])
     assert all(t["total"] == ConstantDetector.total_ms for t in timings)
-    once = bench.time_detector(SlowingDetector(), frames_of((4, 3), (4, 3), (4, 3)))
-    assert max(t[bench.WALL_STAGE] for t in once) >= 30.0
+    once = bench.time_detector(ClockedDetector(clock), frames_of((4, 3), (4, 3), (4, 3)))
+    assert [t[bench.WALL_STAGE] for t in once] == pytest.approx([30.0, 1.0, 1.0])
 
 
 def test_single_thread_environment():
