@@ -1630,7 +1630,7 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     lab = level_of[::-1]  # row 0 is now the bottom of the image
     # The row and level of the last point on a level below each point, in one running
     # maximum over row * n + level (int32 halves the work of int64 here).
-    n = np.int32(max(int(lab.max(initial=0)) + 1, 1))
+    n = np.int32(lab.max(initial=0) + 1)
     rows = np.arange(h, dtype=np.int32)[:, None]
     key = np.where(lab >= 0, rows * n + lab, np.int32(-1))
     last = np.maximum.accumulate(key, axis=0)
