@@ -150,7 +150,7 @@ def test_gravity_in_twice_the_noise_from_the_floors_plane():
     sim = generate.render_frame(2026, 229, "mixed", sensor="d435-noisy")
     report = GeometricDetector().detect(sim.frame)
     assert report.extra["gravity"] == "estimated"
-    assert report.camera_height_m == pytest.approx(1.516, abs=0.03)
+    assert report.camera_height_m == pytest.approx(sim.truth.camera_height_m, abs=0.03)
     assert report.label == sim.truth.label == "down"
     sim = generate.render_frame(2026, 280, "mixed", sensor="d435-noisy")
     report = GeometricDetector().detect(sim.frame)
