@@ -950,6 +950,10 @@ def test_tall_columns_are_walls_and_posts_not_risers():
     assert not tall[:1200].any()
     assert tall[1200:].all()
     assert _tall_columns(p[:0], 0.1, 0.6).shape == (0,)
+    # The same scene again 2 km away (cells spread sparsely), and in float32.
+    far = np.concatenate([p, p + [2000.0, 0.0, 0.0]])
+    np.testing.assert_array_equal(_tall_columns(far, 0.1, 0.6), np.concatenate([tall, tall]))
+    np.testing.assert_array_equal(_tall_columns(p.astype(np.float32), 0.1, 0.6), tall)
 
 
 def test_best_comb_finds_the_regular_edges_among_clutter():

@@ -62,10 +62,9 @@ def voxel_downsample(points_m: np.ndarray, voxel_size_m: float) -> np.ndarray:
     p = np.asarray(points_m, dtype=np.float64)
     if len(p) == 0:
         return np.empty((0, 3), np.float32)
-    cells = np.floor(p / voxel_size_m).astype(np.int64)
-    cells -= cells.min(axis=0)
-    extent = cells.max(axis=0) + 1
-    key = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]
+    # Per coordinate: NumPy's reductions along the short axis of an (N, 3) are slow.
+    x, y, z = (c - c.min() for c in np.floor(p / voxel_size_m).astype(np.int64).T)
+    key = (x * (y.max() + 1) + y) * (z.max() + 1) + z
     _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
     sums = np.stack([np.bincount(inverse, weights=p[:, k], minlength=len(counts))
                      for k in range(3)], axis=1)

@@ -1785,15 +1785,20 @@ def _tall_columns(p: np.ndarray, cell_m: float, min_span_m: float) -> np.ndarray
     holds points spanning more than ``min_span_m`` in height."""
     if not len(p):
         return np.zeros(0, dtype=bool)
-    cells = np.floor(p[:, :2] / cell_m).astype(np.int64)
-    cells -= cells.min(axis=0)
-    _, inverse = np.unique(cells[:, 0] * (cells[:, 1].max() + 1) + cells[:, 1],
-                           return_inverse=True)
-    top = np.full(inverse.max() + 1, -np.inf)
-    bottom = np.full(inverse.max() + 1, np.inf)
-    np.maximum.at(top, inverse, p[:, 2])
-    np.minimum.at(bottom, inverse, p[:, 2])
-    return (top - bottom)[inverse] > min_span_m
+    # (Per coordinate: NumPy's reductions along the short axis of an (N, 2) are slow.)
+    cx, cy = (np.floor(p[:, i] / cell_m).astype(np.int64) for i in (0, 1))
+    cx -= cx.min()
+    cy -= cy.min()
+    key = cx * (cy.max() + 1) + cy
+    if key.max() >= max(4 * len(key), 1 << 16):
+        key = np.unique(key, return_inverse=True)[1]  # a sparse spread: cells numbered
+    # ufunc.at with the points' own dtype: several times faster than with a cast.
+    z = p[:, 2]
+    top = np.full(key.max() + 1, -np.inf, dtype=z.dtype)
+    bottom = np.full(key.max() + 1, np.inf, dtype=z.dtype)
+    np.maximum.at(top, key, z)
+    np.minimum.at(bottom, key, z)
+    return (top - bottom)[key] > min_span_m
 
 
 def _occluding_jumps(pts: np.ndarray, horizontal: np.ndarray, sigma_xy: np.ndarray,
