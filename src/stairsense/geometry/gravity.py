@@ -46,7 +46,7 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
     fewer than 50 normals are plausible.
     """
     n = np.asarray(normals, dtype=np.float32)
-    n = n[np.isfinite(n).all(axis=1)]
+    n = n[np.isfinite(n[:, 0] + n[:, 1] + n[:, 2])]  # (all(axis=1) is several times slower)
     n = n[plausible_up(n)]
     if len(n) < 50:
         return None, 0.0
@@ -81,13 +81,16 @@ def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     1 for a grid already smoothed; every other normal voting); None when no plausible
     floor is seen."""
     smoothed = smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid
-    normals = grid_normals(smoothed, 2)
-    up = estimate_up(normals[::2, ::2].reshape(-1, 3))[0]
+    # Every other point's normal, from its neighbours two points away along the rows and
+    # columns: the normals of the half-resolution grid.
+    half = smoothed[::2, ::2]
+    normals = grid_normals(half, 1)
+    up = estimate_up(normals.reshape(-1, 3))[0]
     if up is None:
         return None
     # Every fourth point in each direction: plenty for one plane, and cheap.
-    return plane_refined_up(smoothed[::4, ::4].reshape(-1, 3),
-                            normals[::4, ::4].reshape(-1, 3), up)
+    return plane_refined_up(half[::2, ::2].reshape(-1, 3),
+                            normals[::2, ::2].reshape(-1, 3), up)
 
 
 def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
@@ -112,7 +115,8 @@ def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
     ``max_turn_deg``. Three such fits start from the three most common heights (5 bins
     apart at least); the plane holding most points within ``trim_m`` wins."""
     up = np.asarray(up, dtype=float)
-    ok = np.isfinite(points).all(axis=1) & np.isfinite(normals).all(axis=1)
+    ok = np.isfinite(points[:, 0] + points[:, 1] + points[:, 2]
+                     + normals[:, 0] + normals[:, 1] + normals[:, 2])
     p = points[ok].astype(float)
     p = p[normals[ok] @ up > np.cos(np.radians(inlier_deg))]
     if len(p) < _MIN_PLANE_POINTS:

@@ -64,15 +64,21 @@ def row_differences(grid: np.ndarray, gap: int = 1) -> np.ndarray:
 def grid_normals(grid: np.ndarray, gap: int = 1) -> np.ndarray:
     """(h, w, 3) unit normals from central differences along rows and columns, oriented
     towards the camera (negative dot product with the point); NaN where undefined."""
-    down = row_differences(grid, gap)
-    across = np.full_like(grid, np.nan)
-    across[:, gap:-gap] = grid[:, 2 * gap:] - grid[:, :-2 * gap]
-    n = np.cross(across, down)
-    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    # On contiguous component planes (cv2.split and cv2.merge): np.cross and norms along
+    # the last axis of an (h, w, 3) grid are several times slower.
+    gx, gy, gz = g = np.stack(cv2.split(grid))
+    dx, dy, dz = down = np.full_like(g, np.nan)
+    down[:, gap:-gap] = g[:, 2 * gap:] - g[:, :-2 * gap]
+    ax, ay, az = across = np.full_like(g, np.nan)
+    across[:, :, gap:-gap] = g[:, :, 2 * gap:] - g[:, :, :-2 * gap]
+    nx, ny, nz = n = np.stack([ay * dz - az * dy, az * dx - ax * dz, ax * dy - ay * dx])
     with np.errstate(invalid="ignore", divide="ignore"):
-        n = n / norm
-        flip = np.sum(n * grid, axis=-1, keepdims=True) > 0
-    return np.where(flip, -n, n)
+        n /= np.sqrt(nx * nx + ny * ny + nz * nz)
+        away = nx * gx + ny * gy + nz * gz  # > 0: the normal faces away from the camera
+        sign = np.where(away > 0, -1, 1).astype(n.dtype)
+        sign[np.isnan(away)] = np.nan  # an invalid point has no normal, valid neighbours or not
+        n *= sign
+    return cv2.merge(list(n))
 
 
 def range_image(points_m: np.ndarray, max_pixels: int = 640 * 480
