@@ -356,13 +356,16 @@ def test_far_flight_is_followed_where_range_noise_spreads_the_next_riser(index, 
                                                         abs=0.02)
 
 
-@pytest.mark.parametrize("index, first_leg", [(70, 6), (349, 4), (317, 2), (214, 4)])
+@pytest.mark.parametrize("index, first_leg", [(70, 6), (349, 4), (317, 2), (214, 4),
+                                              (494, 2)])
 def test_second_leg_of_an_l_shaped_flight_is_counted(index, first_leg, validator):
-    """Benchmark frames (seed 2026) of L-shaped flights, down (0.5-1 m away) and up (2-2.3
+    """Benchmark frames (seed 2026) of L-shaped flights, down (0.5-1 m away) and up (0.5-2.3
     m), whose second leg turns by 90 deg at a landing: its edges run away from the camera
     and are found along the image rows (up, by its treads, or by its risers alone where
-    the treads lie above eye height: frame 214); they count as steps, each at its own
-    distance (the truth's, within 6 cm), and the leg's heading is reported."""
+    the treads lie above eye height: frames 214 and 494); they count as steps, each at its
+    own distance (the truth's, within 6 cm), and the leg's heading is reported. In frame
+    494 a wall beside the first leg faces the way the turned risers do; it stands many
+    rises tall and is left out (it hid the leg before: 2 of 4 steps)."""
     sim, report = detect_rendered(2026, index)
     truth = sim.truth.stairs
     validator.validate(report.to_dict())

@@ -1154,6 +1154,15 @@ class GeometricDetector:
         if "turned" in turned:
             return turned
         dz = vertical_pts[:, 2] - model["levels"][0].height_m
+        # Of the points beyond the first leg (where the second one lies, _turned_leg),
+        # walls beside it (and posts, people) stand many rises tall, where a riser stands
+        # one; facing sideways like the turned risers, they are left out.
+        beyond = ((dz > (first - 1) * rise) & (dz < (first + 25) * rise)
+                  & (vertical_pts[:, :2] @ model["travel"].astype(np.float32)
+                     > model["edges"][-1].distance_m - 0.1))
+        vertical_pts, dz = np.compress(beyond, vertical_pts, axis=0), np.compress(beyond, dz)
+        short = ~_tall_columns(vertical_pts, TALL_CELL_M, TALL_SPAN_M)
+        vertical_pts, dz = np.compress(short, vertical_pts, axis=0), np.compress(short, dz)
         groups = []
         for k in range(first, first + 24):
             group = np.compress(_in_riser_band(dz, k, rise), vertical_pts[:, :2],
