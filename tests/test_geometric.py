@@ -382,6 +382,37 @@ def test_second_leg_of_an_l_shaped_flight_is_counted(index, first_leg, validator
     assert report.stairs.num_steps <= truth.num_steps
 
 
+@pytest.mark.parametrize("index", [246, 274, 52])
+def test_winding_flight_is_counted_edge_by_edge(index, validator):
+    """Benchmark frames (seed 2026) of spiral flights up, 0.8-0.9 m away, turning 17-22 deg
+    per step: each edge is its own radial line, found above eye height by its riser on the
+    line turned once more about the axis where the edge lines meet (frame 52: two steps).
+    Every step is counted (3, 2 and 6 of 5, 5 and 6 before, the 6 by chance: its treads
+    were off by half), each at its own line's distance (the truth's within 5 cm but one,
+    within 13 cm), the tread on the walking line within 2 cm and the turn reported."""
+    sim, report = detect_rendered(2026, index)
+    validator.validate(report.to_dict())
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.02)
+    errors = np.array([abs(found.edge_distance_m - true.edge_distance_m)
+                       for found, true in zip(report.stairs.steps, truth.steps)])
+    assert np.sort(errors)[-2] < 0.05 and errors.max() < 0.13
+    edges = [e for e in sim.truth.extra["truth"]["edges"] if e["visible"]]
+    turn = np.mean(np.diff([e["heading_deg"] for e in edges]))
+    assert report.extra["winding"]["turn_deg_per_step"] == pytest.approx(turn, abs=4.0)
+
+
+def test_straight_flight_with_noisy_edge_lines_is_not_winding():
+    """Benchmark frame 350 (seed 2026): a straight flight up 1.5 m away whose second and
+    third edges' own lines, of 11 and 14 points, turn by 36 deg each; the straight flight
+    followed on holds all ten steps, more than such a winding one, and is kept."""
+    sim, report = detect_rendered(2026, 350)
+    assert report.label == "up" and "winding" not in report.extra
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 10
+
+
 def test_straight_flight_in_noise_has_no_turned_leg():
     """Benchmark frame 292 (seed 2026) with twice the sensor noise: a straight flight down
     whose far treads' noise lined up across it at 57 deg; no second leg is made of it."""

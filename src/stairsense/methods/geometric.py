@@ -69,6 +69,13 @@ floor is found):
    full of drops, at least two, then followed on like the first leg. They count as steps
    (``extra["turned_leg"]``: how many, and the leg's heading); the flight's model stays
    the first leg's.
+   **Winding flights** (spirals): each edge between levels is its own line, turned from
+   the one before by the same 8-50 deg (:meth:`_winding`); where the lines meet is the
+   stair's axis, and above the levels seen the flight goes on by its risers on the
+   radial line turned once more (:meth:`_winding_risers`). Where that holds more edges
+   than the straight flight followed on, each step is reported at its own line's
+   distance, the tread is the walking line's (the middle of the seen width times the
+   turn) and ``extra["winding"]`` gives the turn per step and the axis.
 9. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    A landing (one run longer than ``max_run_m``, up to ``max_landing_m``, with regular
@@ -396,10 +403,12 @@ class GeometricDetector:
             # The floor ends first where the user would step off: a far drop-off line
             # (a gallery's edge beyond the stairwell) is not the first step.
             report = min(nearer, key=lambda r: r.stairs.first_step.distance_m)
-        # (Steps merge by index along one leg: a flight with a turned leg is not merged.)
+        # (Steps merge by index along one straight leg: a flight with a turned leg or a
+        # winding one is not merged.)
+        bent = ("turned_leg", "winding")
         longer = [r for r in reports if _same_flight(r.stairs, report.stairs)
                   and r.stairs.num_steps > report.stairs.num_steps
-                  and "turned_leg" not in r.extra and "turned_leg" not in report.extra]
+                  and not any(k in r.extra or k in report.extra for k in bent)]
         if longer:
             # Another hypothesis followed the same flight farther: its further edges count.
             report = _lengthened(report, max(longer, key=lambda r: r.stairs.num_steps))
@@ -558,6 +567,8 @@ class GeometricDetector:
         flight gets one more edge, unseen, one run before its first (a second hypothesis:
         the report's fit judges whether the rises stay regular). None without such a
         level or without two edges to give the run."""
+        if "winding" in model:
+            return None  # its edges turn: no run to place one before them
         around = [j for j in self._floors_a_step_below(levels, start)
                   if levels[j].count > 0.2 * levels[start].count
                   and counts[start, j] >= self.min_edge_points]
@@ -691,14 +702,139 @@ class GeometricDetector:
         edges = _fill_edges(found)
         if not edges:
             return None
-        kept = [(j, k) for j, k in chain if k <= len(edges)]
-        model = {"hypothesis": "levels", "direction": direction, "travel": travel,
-                 "edges": edges, "levels": [levels[j] for j, _ in kept],
-                 "level_k": [k for _, k in kept]}
-        model = self._extend(pts, model)
+
+        def on_levels(edges: list[Edge]) -> dict:
+            kept = [(j, k) for j, k in chain if k <= len(edges)]
+            return {"hypothesis": "levels", "direction": direction, "travel": travel,
+                    "edges": edges, "levels": [levels[j] for j, _ in kept],
+                    "level_k": [k for _, k in kept]}
+
+        model = self._extend(pts, on_levels(edges))
+        winding = (self._winding(groups, travel, found, vertical_pts, chain, levels)
+                   if direction == "up" else None)
+        if winding is not None and len(winding["edges"]) > len(model["edges"]):
+            # Edges that turn step by step, more of them than the straight flight
+            # followed on holds: a winding flight (not followed on, not turned).
+            return {**on_levels(winding["edges"]), "winding": winding}
         if direction == "up":
             return self._turned_leg_up(model, pts, level_of, levels, vertical_pts)
         return model
+
+    def _winding(self, groups: list, travel: np.ndarray, found: dict[int, Edge],
+                 vertical_pts: np.ndarray, chain: list[tuple[int, int]], levels: list[Level]
+                 ) -> dict | None:
+        """A winding (spiral) flight up from the edge points of its levels: ``groups`` of
+        (edge number, (M, 2) floor-frame points, their row steps), in order. Each edge is
+        its own line (:func:`_edge_lines` on its group alone), the first the common fit's
+        (``travel``, ``found[1]``), each next one turned from the one before by the same
+        angle, 8-50 deg, within 15 deg (the radial edges of a helical stair); up to the
+        first that is not. None unless three edges or more, and more than ``found`` holds.
+        Otherwise ``"edges"``: the edges as distances along the walking line (the middle
+        of the seen width: the first edge's distance, then one walking-line tread per
+        step; rise and run are fitted over them as over a straight flight's) with their
+        radial extent as lateral range, ``"distances_m"``: each edge line's own
+        perpendicular distance from the camera, ``"normals"``, ``"centre_m"`` (where the
+        edge lines meet: the stair's axis) and ``"turn_deg"`` (per step). Above the
+        levels seen, the flight goes on by its risers (:meth:`_winding_risers`;
+        ``vertical_pts``: (N, 3) the riser candidates; ``chain``: the levels' step
+        numbers)."""
+        if 1 not in found:
+            return None
+        normals, offsets, inliers = [travel], [found[1].distance_m], []
+        turns: list[float] = []
+        for number, xy, _ in groups:
+            if number != len(inliers) + 1:
+                break  # a level missed: the edges after it are not placed
+            if number > 1:
+                heading = np.degrees(np.arctan2(normals[-1][1], normals[-1][0]))
+                centre = heading + (np.mean(turns) if turns else 0.0)
+                width = 15.0 if turns else 50.0
+                line = _edge_lines([xy], angles_deg=(centre - width, centre + width))
+                if line is None:
+                    break
+                normal = line[0] if line[0] @ normals[-1] > 0 else -line[0]
+                turn = float(np.degrees(np.arctan2(
+                    normals[-1][0] * normal[1] - normals[-1][1] * normal[0],
+                    normals[-1] @ normal)))
+                if not 8.0 <= abs(turn) <= 50.0 or (turns and (
+                        np.sign(turn) != np.sign(turns[0]) or abs(turn - np.mean(turns)) > 15.0)):
+                    break
+                s = xy @ normal
+                offset = _densest(s, 0.04)
+            else:
+                normal, s, offset = travel, xy @ travel, found[1].distance_m
+            keep = np.abs(s - offset) <= 0.04
+            if keep.sum() < self.min_edge_points:
+                break
+            if number > 1:
+                normals.append(normal)
+                offsets.append(_median(s[keep]))
+                turns.append(turn)
+            inliers.append(xy[keep])
+        n = len(inliers)
+        if n < 3:
+            return None
+        normals_a = np.array(normals[:n])
+        # The axis: where the edge lines meet (least squares; the turns make them cross).
+        centre = np.linalg.solve(normals_a.T @ normals_a, normals_a.T @ np.array(offsets[:n]))
+        if np.max(np.abs(normals_a @ centre - np.array(offsets[:n]))) > 0.1:
+            return None  # lines turning by chance (noise) meet nowhere in particular
+        radii = [np.hypot(*(p - centre).T) for p in inliers]
+        extents = [(float(np.percentile(r, 5)), float(np.percentile(r, 95))) for r in radii]
+        turn = float(np.mean(turns))
+        heights = {k: levels[j].height_m for j, k in chain}
+        ks = np.array(sorted(heights), dtype=float)
+        rise = float(np.polyfit(ks, [heights[k] for k in sorted(heights)], 1)[0])
+        last = normals_a[-1]
+        side = 1.0 if _median((inliers[-1] - centre) @ np.array([-last[1], last[0]])) > 0 else -1.0
+        more = self._winding_risers(vertical_pts, centre, last, side, turn, n, extents,
+                                    heights[0], rise)
+        normals_a = np.vstack([normals_a, *(m[0] for m in more)])
+        offsets = [*offsets[:n], *(m[1] for m in more)]
+        extents = [*extents, *(m[2] for m in more)]
+        counts = [*(len(p) for p in inliers), *(m[3] for m in more)]
+        if len(counts) <= len(found):
+            return None
+        walk_m = float(np.median([0.5 * (lo + hi) for lo, hi in extents]))
+        tread = walk_m * float(np.radians(abs(turn)))
+        first = found[1]
+        edges = [Edge(first.distance_m + i * tread,
+                      first.distance_se_m if i == 0 else max(first.distance_se_m, 0.01),
+                      extent, count) for i, (extent, count) in enumerate(zip(extents, counts))]
+        return {"edges": edges, "distances_m": [abs(float(d)) for d in offsets],
+                "normals": normals_a, "centre_m": centre, "turn_deg": turn}
+
+    def _winding_risers(self, vertical_pts: np.ndarray, centre: np.ndarray,
+                        normal: np.ndarray, side: float, turn_deg: float, n: int,
+                        extents: list, floor_z: float, rise: float) -> list[tuple]:
+        """Edges of a winding flight beyond its ``n`` found (the last with unit ``normal``),
+        by their risers: riser k + 1 fills the core of the height band [k R, (k + 1) R]
+        above the floor (``floor_z``: its height) on the radial line through ``centre``
+        turned ``turn_deg`` from the one before, within 4 cm of it and within the radial
+        ``extents`` found (10 cm to spare); up to the first with fewer than
+        ``min_extension_points`` points; ``side``: +-1, the side of the axis the edges lie
+        on, along (-normal_y, normal_x). Returns (normal, offset along it, radial extent,
+        points) per edge."""
+        p = vertical_pts[:, :2].astype(float) - centre
+        dz = vertical_pts[:, 2] - floor_z
+        r_lo = min(lo for lo, _ in extents) - 0.1
+        r_hi = max(hi for _, hi in extents) + 0.1
+        c, s = np.cos(np.radians(turn_deg)), np.sin(np.radians(turn_deg))
+        along = side * np.array([-normal[1], normal[0]])  # from the axis out along the edge
+        out = []
+        for k in range(n, n + 16):
+            normal = np.array([c * normal[0] - s * normal[1], s * normal[0] + c * normal[1]])
+            along = np.array([c * along[0] - s * along[1], s * along[0] + c * along[1]])
+            radius = p @ along
+            on = ((np.abs(p @ normal) <= 0.04) & (radius >= r_lo) & (radius <= r_hi)
+                  & _in_riser_band(dz, k, rise))
+            if np.count_nonzero(on) < self.min_extension_points:
+                break
+            r = radius[on]
+            out.append((normal, float(normal @ centre + _median(p[on] @ normal)),
+                        (float(np.percentile(r, 5)), float(np.percentile(r, 95))),
+                        int(np.count_nonzero(on))))
+        return out
 
     def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, floor_grid: np.ndarray,
                        jumps, levels: list[Level], floor: int, hypothesis: str
@@ -1458,6 +1594,17 @@ class GeometricDetector:
             confidence = self._calibrated(_evidence(n, rise, run, edges))
             edge_z = [sign * i * rise for i in range(n)]
         edge_lines = _edge_segments(travel, edges, edge_z)
+        winding = model.get("winding")
+        if winding is not None and drop is None:
+            # Each edge at its own line's distance, its segment along that line; the
+            # tread is the walking line's.
+            for step, distance in zip(stairs.steps, winding["distances_m"]):
+                step.edge_distance_m = distance
+            edge_lines = [[[float(c) for c in winding["centre_m"] + r * np.array([-nrm[1], nrm[0]])]
+                           + [z] for r in e.lateral_m]
+                          for e, nrm, z in zip(edges, winding["normals"], edge_z)]
+            extra["winding"] = {"turn_deg_per_step": round(winding["turn_deg"], 1),
+                                "axis_floor_m": _rounded(winding["centre_m"])}
         turned = model.get("turned")
         if turned is not None and drop is None:
             # The second leg of an L-shaped flight: its steps count and are listed, the
