@@ -27,7 +27,10 @@ floor is found):
 5. **Levels hypothesis.** The stairs graph is the regular rise R that explains most levels
    as the floor plus k R (:func:`_regular_chain`). Walking up each image column, the end of
    a level of the flight, where a level beyond it begins, marks a point of the next step
-   edge (through open risers, the nearer start of the upper level does). The edge lines
+   edge (through open risers, the nearer start of the upper level does; ascending, not
+   where the level beyond lies above eye height, less ``EYE_LEVEL_M``: seen from below it
+   is a nosing's underside, at eye level edge-on; such levels carry the rise on, and
+   the risers place those edges, :meth:`_extend`). The edge lines
    share one direction (Hough search and pooled principal axis), which gives the heading;
    riser points, where seen, fix each foot line; an edge too thin to see (or found on the
    next edge's line) is placed from the others, in flights with at least
@@ -138,6 +141,7 @@ from stairsense.methods.base import StageClock, none_report
 from stairsense.types import FirstStep, Frame, StairModel, StairReport, Step
 
 FLOOR_TILT_MIN_DEG = 0.25  # the floor's own plane corrects the pooled tilt from here
+EYE_LEVEL_M = 0.03  # levels this close below the camera, or above it, give no edges up
 LEVEL_BIN_M = 0.01
 SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
@@ -608,6 +612,11 @@ class GeometricDetector:
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
         for (a, ka), (b, kb) in itertools.pairwise(chain):
+            if direction == "up" and heights[b] > -EYE_LEVEL_M:
+                # A level above the camera is seen from below (nosings' undersides), one
+                # at eye level edge-on: they carry the chain's rise on, but their starts
+                # are no edges (the risers' bands place those, _extend).
+                break
             # The end of level a, whichever level beyond it comes next in the column (thin
             # treads may be skipped, riser points averaged with a tread make false levels
             # between), marks edge ka + 1.
