@@ -1794,19 +1794,20 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     h = level_of.shape[0]
     lab = level_of[::-1]  # row 0 is now the bottom of the image
     # The row and level of the last point on a level below each point, in one running
-    # maximum over row * n + level (int32 halves the work of int64 here).
-    n = np.int32(lab.max(initial=0) + 1)
+    # maximum over the row shifted past the level's bits, or the level (int32 halves the
+    # work of int64 here; shifts and masks, that of // and %).
+    bits = int(lab.max(initial=0)).bit_length()
     rows = np.arange(h, dtype=np.int32)[:, None]
-    key = np.where(lab >= 0, rows * n + lab, np.int32(-1))
+    key = np.where(lab >= 0, (rows << bits) | lab, np.int32(-1))
     last = np.maximum.accumulate(key, axis=0)
     prev_key = np.full_like(last, -1)
     prev_key[1:] = last[:-1]
-    prev_lab = np.where(prev_key >= 0, prev_key % n, np.int32(-1))
+    prev_lab = np.where(prev_key >= 0, prev_key & np.int32((1 << bits) - 1), np.int32(-1))
     confirm = np.full_like(lab, -1)
     confirm[:-1] = lab[1:]
     change = (lab >= 0) & (prev_lab >= 0) & (prev_lab != lab) & (confirm == lab)
     r, c = _nonzero_2d(change)
-    src_row = h - 1 - prev_key[r, c] // n
+    src_row = h - 1 - (prev_key[r, c] >> bits)
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
 
