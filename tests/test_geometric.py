@@ -1033,3 +1033,24 @@ def test_best_comb_finds_the_regular_edges_among_clutter():
     s0, run = _best_comb(groups, list(np.arange(0.15, 0.56, 0.02)), 0.04, 8)
     assert s0 == pytest.approx(1.2, abs=0.02) and run == pytest.approx(-0.3, abs=0.011)
     assert _best_comb([rng.uniform(0, 3, 5)], [0.3], 0.04, 8) is None
+
+
+def test_column_transitions_walk_up_each_column():
+    """A 7 x 3 grid of level indices (-1: on no level), row 0 the top of the image: walking
+    up each column, a transition is the last point of one level and the first of the next,
+    which must hold for two points in a row; points on no level in between are skipped. A
+    lone point of another level is walked off (back onto a level that holds), not into."""
+    from stairsense.methods.geometric import _column_transitions
+
+    level_of = np.array([[5, 2, -1],
+                         [5, 2, -1],
+                         [-1, 2, 0],
+                         [1, 3, 0],
+                         [1, 2, -1],
+                         [0, 2, 0],
+                         [0, 2, 0]], dtype=np.int32)
+    found = sorted(map(tuple, _column_transitions(level_of).tolist()))
+    # (row, col, level from, level to, row to)
+    assert found == [(3, 0, 1, 5, 1), (3, 1, 3, 2, 2), (5, 0, 0, 1, 4)]
+    assert _column_transitions(np.full((4, 3), -1, np.int32)).shape == (0, 5)
+    assert _column_transitions(np.zeros((4, 3), np.int32)).shape == (0, 5)
