@@ -1054,3 +1054,17 @@ def test_column_transitions_walk_up_each_column():
     assert found == [(3, 0, 1, 5, 1), (3, 1, 3, 2, 2), (5, 0, 0, 1, 4)]
     assert _column_transitions(np.full((4, 3), -1, np.int32)).shape == (0, 5)
     assert _column_transitions(np.zeros((4, 3), np.int32)).shape == (0, 5)
+
+
+def test_low_power_424x240_frames_are_detected():
+    """Benchmark scene 97 (seed 2026) from the D435's 424x240 mode (848x480 binned: twice
+    the range noise at one range), a flight up 1.2 m away: the grid is the same size, and
+    the flight is found whole, its riser within 1 cm and its first step within 5 cm."""
+    sim, report = detect_rendered(2026, 97, camera="d435-424x240")
+    assert sim.frame.depth_m.shape == (240, 424)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        truth.first_step.distance_m, abs=0.05)

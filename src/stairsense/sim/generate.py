@@ -20,9 +20,11 @@ from stairsense.sim.sensor import D435Sensor, IdealSensor
 from stairsense.sim.truth import frame_truth
 from stairsense.types import CameraIntrinsics, Frame, StairReport
 
-# RealSense D435 / D435i depth-stream intrinsics at the three common modes: typical factory
-# calibrations (the depth module's ~87 x 58 deg field of view at 16:9, cropped at 4:3).
+# RealSense D435 / D435i depth-stream intrinsics at four common modes: typical factory
+# calibrations (the depth module's ~87 x 58 deg field of view at 16:9, cropped at 4:3);
+# 424x240, the low-power mode, is 848x480 binned (twice the range noise at one range).
 CAMERA_PRESETS = {
+    "d435-424x240": CameraIntrinsics(424, 240, 212.5, 212.5, 211.5, 119.5),
     "d435-640x480": CameraIntrinsics(640, 480, 385.0, 385.0, 319.5, 239.5),
     "d435-848x480": CameraIntrinsics(848, 480, 425.0, 425.0, 423.5, 239.5),
     "d435-1280x720": CameraIntrinsics(1280, 720, 640.0, 640.0, 639.5, 359.5),
