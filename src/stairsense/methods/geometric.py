@@ -569,10 +569,9 @@ class GeometricDetector:
         other way). A level with at least a fifth of the start's points, one step-like
         rise lower and within camera-height range, is then taken for the floor, and the
         flight gets one more edge, unseen, one run before its first (a second hypothesis:
-        the report's fit judges whether the rises stay regular). None without such a
-        level or without two edges to give the run."""
-        if "winding" in model:
-            return None  # its edges turn: no run to place one before them
+        the report's fit judges whether the rises stay regular; a winding flight's, on the
+        line turned back by one step about its axis). None without such a level or
+        without two edges to give the run."""
         around = [j for j in self._floors_a_step_below(levels, start)
                   if levels[j].count > 0.2 * levels[start].count
                   and counts[start, j] >= self.min_edge_points]
@@ -586,9 +585,20 @@ class GeometricDetector:
             return None  # the camera would stand on the flight
         floor = levels[max(around, key=lambda j: levels[j].count)]
         unseen = Edge(first, 2.0 * edges[0].distance_se_m + 0.01, edges[0].lateral_m, 0)
-        return {**model, "edges": [unseen, *edges], "levels": [floor, *model["levels"]],
-                "level_k": [0, *(k + 1 for k in model["level_k"])],
-                "camera_height_m": -floor.height_m}
+        extended = {**model, "edges": [unseen, *edges], "levels": [floor, *model["levels"]],
+                    "level_k": [0, *(k + 1 for k in model["level_k"])],
+                    "camera_height_m": -floor.height_m}
+        winding = model.get("winding")
+        if winding is not None:
+            turn = np.radians(-winding["turn_deg"])
+            c, s = np.cos(turn), np.sin(turn)
+            n1 = winding["normals"][0]
+            n0 = np.array([c * n1[0] - s * n1[1], s * n1[0] + c * n1[1]])
+            extended["travel"] = n0
+            extended["winding"] = {**winding, "normals": np.vstack([n0, winding["normals"]]),
+                                   "distances_m": [abs(float(n0 @ winding["centre_m"])),
+                                                   *winding["distances_m"]]}
+        return extended
 
     def _chain(self, levels: list[Level], counts: np.ndarray, floor: int,
                direction: str) -> list[tuple[int, int]]:
@@ -1609,6 +1619,7 @@ class GeometricDetector:
             # tread is the walking line's.
             for step, distance in zip(stairs.steps, winding["distances_m"]):
                 step.edge_distance_m = distance
+            stairs.first_step.distance_m = winding["distances_m"][0]
             edge_lines = [[[float(c) for c in winding["centre_m"] + r * np.array([-nrm[1], nrm[0]])]
                            + [z] for r in e.lateral_m]
                           for e, nrm, z in zip(edges, winding["normals"], edge_z)]
