@@ -78,7 +78,9 @@ floor is found):
    radial line turned once more (:meth:`_winding_risers`). Where that holds more edges
    than the straight flight followed on, each step is reported at its own line's
    distance, the tread is the walking line's (the middle of the seen width times the
-   turn) and ``extra["winding"]`` gives the turn per step and the axis.
+   turn) and ``extra["winding"]`` gives the turn per step and the axis; where the first
+   tread fills the view, the first edge is placed, unseen, on the line turned back one
+   step (:meth:`_from_floor_around`).
 9. **Flight fit.** Rise and run are least-squares slopes of level height and edge distance
    against the step index, with standard errors from the residuals and per-level scatter.
    A landing (one run longer than ``max_run_m``, up to ``max_landing_m``, with regular
