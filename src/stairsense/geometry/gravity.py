@@ -18,6 +18,12 @@ _STEEP_PITCH_DOWN_DEG, _LEVEL_PITCH_DOWN_DEG, _FLOOR_SHARE_OF_STEEP = 60.0, 30.0
 _HEIGHT_BIN_M, _MIN_PLANE_POINTS = 0.02, 50
 
 
+def _finite_rows(v: np.ndarray) -> np.ndarray:
+    """(N,) bool: the rows of the (N, 3) ``v`` with every coordinate finite (a NaN or inf
+    makes the row's sum so; ``isfinite(v).all(axis=1)`` is several times slower)."""
+    return np.isfinite(v[:, 0] + v[:, 1] + v[:, 2])
+
+
 def _pitch_down_deg(up: np.ndarray) -> np.ndarray:
     """(N,) camera pitch below the horizon (deg) were the unit vectors (N, 3) "up"."""
     return np.degrees(np.arctan2(-up[:, 2], -up[:, 1]))
@@ -46,7 +52,7 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
     fewer than 50 normals are plausible.
     """
     n = np.asarray(normals, dtype=np.float32)
-    n = n[np.isfinite(n[:, 0] + n[:, 1] + n[:, 2])]  # (all(axis=1) is several times slower)
+    n = n[_finite_rows(n)]
     n = n[plausible_up(n)]
     if len(n) < 50:
         return None, 0.0
@@ -115,8 +121,7 @@ def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,
     ``max_turn_deg``. Three such fits start from the three most common heights (5 bins
     apart at least); the plane holding most points within ``trim_m`` wins."""
     up = np.asarray(up, dtype=float)
-    ok = np.isfinite(points[:, 0] + points[:, 1] + points[:, 2]
-                     + normals[:, 0] + normals[:, 1] + normals[:, 2])
+    ok = _finite_rows(points) & _finite_rows(normals)
     p = points[ok].astype(float)
     p = p[normals[ok] @ up > np.cos(np.radians(inlier_deg))]
     if len(p) < _MIN_PLANE_POINTS:

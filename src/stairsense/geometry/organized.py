@@ -53,12 +53,22 @@ def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
         return np.divide(total, count[..., None], out=total)
 
 
+def central_differences(a: np.ndarray, axis: int, gap: int = 1) -> np.ndarray:
+    """Central differences of ``a`` along ``axis``, ``a[i + gap] - a[i - gap]``, same shape
+    (NaN at the borders and wherever either value is NaN)."""
+    out = np.full_like(a, np.nan)
+    ahead = [slice(None)] * a.ndim
+    behind, centre = list(ahead), list(ahead)
+    ahead[axis], behind[axis], centre[axis] = (slice(2 * gap, None), slice(None, -2 * gap),
+                                               slice(gap, -gap))
+    out[tuple(centre)] = a[tuple(ahead)] - a[tuple(behind)]
+    return out
+
+
 def row_differences(grid: np.ndarray, gap: int = 1) -> np.ndarray:
     """(h, w, 3) central differences down the columns, ``grid[r + gap] - grid[r - gap]``
     (NaN at the borders and wherever either point is invalid)."""
-    out = np.full_like(grid, np.nan)
-    out[gap:-gap] = grid[2 * gap:] - grid[:-2 * gap]
-    return out
+    return central_differences(grid, 0, gap)
 
 
 def grid_normals(grid: np.ndarray, gap: int = 1) -> np.ndarray:
@@ -67,10 +77,8 @@ def grid_normals(grid: np.ndarray, gap: int = 1) -> np.ndarray:
     # On contiguous component planes (cv2.split and cv2.merge): np.cross and norms along
     # the last axis of an (h, w, 3) grid are several times slower.
     gx, gy, gz = g = np.stack(cv2.split(grid))
-    dx, dy, dz = down = np.full_like(g, np.nan)
-    down[:, gap:-gap] = g[:, 2 * gap:] - g[:, :-2 * gap]
-    ax, ay, az = across = np.full_like(g, np.nan)
-    across[:, :, gap:-gap] = g[:, :, 2 * gap:] - g[:, :, :-2 * gap]
+    dx, dy, dz = central_differences(g, 1, gap)  # down the columns
+    ax, ay, az = central_differences(g, 2, gap)  # across the rows
     nx, ny, nz = n = np.stack([ay * dz - az * dy, az * dx - ax * dz, ax * dy - ay * dx])
     with np.errstate(invalid="ignore", divide="ignore"):
         n /= np.sqrt(nx * nx + ny * ny + nz * nz)

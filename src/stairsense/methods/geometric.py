@@ -592,10 +592,7 @@ class GeometricDetector:
                     "camera_height_m": -floor.height_m}
         winding = model.get("winding")
         if winding is not None:
-            turn = np.radians(-winding["turn_deg"])
-            c, s = np.cos(turn), np.sin(turn)
-            n1 = winding["normals"][0]
-            n0 = np.array([c * n1[0] - s * n1[1], s * n1[0] + c * n1[1]])
+            n0 = _turned(winding["normals"][0], -winding["turn_deg"])
             extended["travel"] = n0
             extended["winding"] = {**winding, "normals": np.vstack([n0, winding["normals"]]),
                                    "distances_m": [abs(float(n0 @ winding["centre_m"])),
@@ -731,7 +728,7 @@ class GeometricDetector:
                     "level_k": [k for _, k in kept]}
 
         model = self._extend(pts, on_levels(edges))
-        winding = (self._winding(groups, travel, found, vertical_pts, chain, levels)
+        winding = (self._winding(groups, travel, found, vertical_pts, height_of)
                    if direction == "up" else None)
         if winding is not None and len(winding["edges"]) > len(model["edges"]):
             # Edges that turn step by step, more of them than the straight flight
@@ -742,8 +739,7 @@ class GeometricDetector:
         return model
 
     def _winding(self, groups: list, travel: np.ndarray, found: dict[int, Edge],
-                 vertical_pts: np.ndarray, chain: list[tuple[int, int]], levels: list[Level]
-                 ) -> dict | None:
+                 vertical_pts: np.ndarray, height_of: dict[int, float]) -> dict | None:
         """A winding (spiral) flight up from the edge points of its levels: ``groups`` of
         (edge number, (M, 2) floor-frame points, their row steps), in order. Each edge is
         its own line (:func:`_edge_lines` on its group alone), the first the common fit's
@@ -757,8 +753,8 @@ class GeometricDetector:
         perpendicular distance from the camera, ``"normals"``, ``"centre_m"`` (where the
         edge lines meet: the stair's axis) and ``"turn_deg"`` (per step). Above the
         levels seen, the flight goes on by its risers (:meth:`_winding_risers`;
-        ``vertical_pts``: (N, 3) the riser candidates; ``chain``: the levels' step
-        numbers)."""
+        ``vertical_pts``: (N, 3) the riser candidates; ``height_of``: the chain's level
+        height by step number)."""
         if 1 not in found:
             return None
         normals, offsets, inliers = [travel], [found[1].distance_m], []
@@ -800,16 +796,16 @@ class GeometricDetector:
         centre = np.linalg.solve(normals_a.T @ normals_a, normals_a.T @ np.array(offsets[:n]))
         if np.max(np.abs(normals_a @ centre - np.array(offsets[:n]))) > 0.1:
             return None  # lines turning by chance (noise) meet nowhere in particular
-        radii = [np.hypot(*(p - centre).T) for p in inliers]
-        extents = [(float(np.percentile(r, 5)), float(np.percentile(r, 95))) for r in radii]
+        extents = [tuple(_quantiles(np.hypot(*(p - centre).T), (0.05, 0.95)))
+                   for p in inliers]
         turn = float(np.mean(turns))
-        heights = {k: levels[j].height_m for j, k in chain}
-        ks = np.array(sorted(heights), dtype=float)
-        rise = float(np.polyfit(ks, [heights[k] for k in sorted(heights)], 1)[0])
+        ks = sorted(height_of)
+        rise, _ = _slope(np.array(ks, dtype=float), np.array([height_of[k] for k in ks]),
+                         np.ones(len(ks)))
         last = normals_a[-1]
         side = 1.0 if _median((inliers[-1] - centre) @ np.array([-last[1], last[0]])) > 0 else -1.0
         more = self._winding_risers(vertical_pts, centre, last, side, turn, n, extents,
-                                    heights[0], rise)
+                                    height_of[0], rise)
         normals_a = np.vstack([normals_a, *(m[0] for m in more)])
         offsets = [*offsets[:n], *(m[1] for m in more)]
         extents = [*extents, *(m[2] for m in more)]
@@ -840,20 +836,16 @@ class GeometricDetector:
         dz = vertical_pts[:, 2] - floor_z
         r_lo = min(lo for lo, _ in extents) - 0.1
         r_hi = max(hi for _, hi in extents) + 0.1
-        c, s = np.cos(np.radians(turn_deg)), np.sin(np.radians(turn_deg))
-        along = side * np.array([-normal[1], normal[0]])  # from the axis out along the edge
         out = []
         for k in range(n, n + 16):
-            normal = np.array([c * normal[0] - s * normal[1], s * normal[0] + c * normal[1]])
-            along = np.array([c * along[0] - s * along[1], s * along[0] + c * along[1]])
-            radius = p @ along
+            normal = _turned(normal, turn_deg)
+            radius = p @ (side * np.array([-normal[1], normal[0]]))  # out from the axis
             on = ((np.abs(p @ normal) <= 0.04) & (radius >= r_lo) & (radius <= r_hi)
                   & _in_riser_band(dz, k, rise))
             if np.count_nonzero(on) < self.min_extension_points:
                 break
-            r = radius[on]
             out.append((normal, float(normal @ centre + _median(p[on] @ normal)),
-                        (float(np.percentile(r, 5)), float(np.percentile(r, 95))),
+                        tuple(_quantiles(radius[on], (0.05, 0.95))),
                         int(np.count_nonzero(on))))
         return out
 
@@ -2284,6 +2276,12 @@ def _heading_deg(travel: np.ndarray) -> float:
     heading = float(np.degrees(np.arctan2(travel[1], travel[0])))
     return heading - 180.0 if heading > 90.0 else heading + 180.0 if heading <= -90.0 \
         else heading
+
+
+def _turned(v: np.ndarray, angle_deg: float) -> np.ndarray:
+    """The floor-frame 2-D vector ``v`` turned counter-clockwise by ``angle_deg``."""
+    c, s = np.cos(np.radians(angle_deg)), np.sin(np.radians(angle_deg))
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
 def _quantiles(x: np.ndarray, fractions: tuple[float, ...]) -> list[float]:
