@@ -408,7 +408,8 @@ def test_winding_flight_is_counted_edge_by_edge(index, validator):
     to the last one seen is counted (3, 2, 6 and none of 5, 5, 7 and 5 before; frame 52's 6
     by chance, its treads off by half), each at its own line's distance (the truth's within
     5 cm but one, within 13 cm), the tread on the walking line within 2 cm (frame 81's
-    within 3.5 cm) and the turn reported."""
+    within 3.5 cm), the turn reported, and each edge's segment drawn on its edge line.
+    (Those segments had been mirrored through the axis.)"""
     sim, report = detect_rendered(2026, index)
     validator.validate(report.to_dict())
     truth = sim.truth.stairs
@@ -425,6 +426,13 @@ def test_winding_flight_is_counted_edge_by_edge(index, validator):
                                                                 abs=0.05)
     turn = np.mean(np.diff([e["heading_deg"] for e in shown]))
     assert report.extra["winding"]["turn_deg_per_step"] == pytest.approx(turn, abs=4.0)
+    # Each edge's segment lies on its true edge line (within 5 cm), between its ends.
+    for segment, true in zip(report.extra["edges_floor_m"], shown):
+        a, b = np.array(true["edge_line_m"])[:, :2]
+        mid = np.mean(np.array(segment)[:, :2], axis=0) - a
+        along = (b - a) / np.linalg.norm(b - a)
+        assert abs(along[0] * mid[1] - along[1] * mid[0]) < 0.05
+        assert 0.0 < (mid @ along) / np.linalg.norm(b - a) < 1.0
 
 
 def test_straight_flight_with_noisy_edge_lines_is_not_winding():

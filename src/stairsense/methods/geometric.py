@@ -750,7 +750,8 @@ class GeometricDetector:
         of the seen width: the first edge's distance, then one walking-line tread per
         step; rise and run are fitted over them as over a straight flight's) with their
         radial extent as lateral range, ``"distances_m"``: each edge line's own
-        perpendicular distance from the camera, ``"normals"``, ``"centre_m"`` (where the
+        perpendicular distance from the camera, ``"normals"``, ``"side"`` (+-1: the edges
+        lie from the axis along side (-normal_y, normal_x)), ``"centre_m"`` (where the
         edge lines meet: the stair's axis) and ``"turn_deg"`` (per step). Above the
         levels seen, the flight goes on by its risers (:meth:`_winding_risers`;
         ``vertical_pts``: (N, 3) the riser candidates; ``height_of``: the chain's level
@@ -819,7 +820,7 @@ class GeometricDetector:
                       first.distance_se_m if i == 0 else max(first.distance_se_m, 0.01),
                       extent, count) for i, (extent, count) in enumerate(zip(extents, counts))]
         return {"edges": edges, "distances_m": [abs(float(d)) for d in offsets],
-                "normals": normals_a, "centre_m": centre, "turn_deg": turn}
+                "normals": normals_a, "side": side, "centre_m": centre, "turn_deg": turn}
 
     def _winding_risers(self, vertical_pts: np.ndarray, centre: np.ndarray,
                         normal: np.ndarray, side: float, turn_deg: float, n: int,
@@ -1614,8 +1615,10 @@ class GeometricDetector:
             for step, distance in zip(stairs.steps, winding["distances_m"]):
                 step.edge_distance_m = distance
             stairs.first_step.distance_m = winding["distances_m"][0]
-            edge_lines = [[[float(c) for c in winding["centre_m"] + r * np.array([-nrm[1], nrm[0]])]
-                           + [z] for r in e.lateral_m]
+            # (Out from the axis on the side the edges lie on.)
+            edge_lines = [[[float(c) for c in winding["centre_m"]
+                            + r * winding["side"] * np.array([-nrm[1], nrm[0]])] + [z]
+                           for r in e.lateral_m]
                           for e, nrm, z in zip(edges, winding["normals"], edge_z)]
             extra["winding"] = {"turn_deg_per_step": round(winding["turn_deg"], 1),
                                 "axis_floor_m": _rounded(winding["centre_m"])}
