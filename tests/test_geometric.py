@@ -168,6 +168,21 @@ def test_first_drop_is_the_stairwell_not_the_gallery_edge_beyond(index):
         sim.truth.stairs.first_step.distance_m, abs=0.1)
 
 
+@pytest.mark.parametrize("seed,index,steps", [(2026, 230, 4), (4, 142, 7)])
+def test_stairwell_side_drop_off_is_set_aside_for_the_nosings(seed, index, steps):
+    """Frames (benchmark seed 2026, training seed 4) looking down steeply into a stairwell
+    whose side edge, running across the view at 60 deg or more, is a longer drop-off than
+    the nosings: the flight is found among the rest (seed 4 frame 142 shows 12 steps, the
+    first 7 of them counted), its heading the truth's."""
+    sim, report = detect_rendered(seed, index)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == steps
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        sim.truth.stairs.first_step.heading_deg, abs=3.0)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.01)
+
+
 @pytest.mark.parametrize("index", [170, 264, 414])
 def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
     """Benchmark frames (seed 2026) 0.8-1.9 m before a flight down whose lower treads hide
@@ -802,11 +817,14 @@ def test_seats_and_shelves_in_doubled_noise_are_none(index, family):
     assert report.label == "none", report.stairs
 
 
-@pytest.mark.parametrize("seed,index", [(2026, 367), (4, 552), (4, 622), (2026, 247)])
+@pytest.mark.parametrize("seed,index", [(2026, 367), (4, 552), (4, 622), (2026, 247),
+                                        (2026, 76)])
 def test_ramps_are_no_steps(seed, index):
     """Ramps of the benchmark and training sets that passed for steps. Up: the floor and
     the platform above are levels a step apart, but a slope, not a riser, joins them.
-    Down (247), seen obliquely: row-averaged points smeared a second nosing."""
+    Down (247), seen obliquely: row-averaged points smeared a second nosing. Down (76),
+    from a camera 0.39 m high: the ramp falls more steeply than the rays, its top is a
+    lone drop-off beside the platform's longer sides."""
     sim = generate.render_frame(seed, index, "mixed")
     assert sim.truth.extra["truth"]["family"] == "ramp" and sim.truth.label == "none"
     report = GeometricDetector().detect(sim.frame)

@@ -885,6 +885,19 @@ class GeometricDetector:
             return None
         groups = [p[lab == k, :2] for k in chain]
         lines = _edge_lines(groups, nearest_first=True)
+        side_set_aside = lines is not None and abs(_heading_deg(lines[0])) > self.max_heading_deg
+        if side_set_aside:
+            # A stairwell's side is a drop-off too, often the longer one: its edge points
+            # are set aside and the nosings sought among the rest, where they make a
+            # flight of two or more (a lone drop-off beside a longer one is a platform's
+            # end, a ramp's top as often as a step's).
+            for k, inlier in zip(chain, lines[1]):
+                lab[np.flatnonzero(lab == k)[inlier]] = -1
+            groups = [p[lab == k, :2] for k in chain]
+            chain = chain[:next((i for i, g in enumerate(groups)
+                                 if len(g) < self.min_edge_points), len(chain))]
+            groups = groups[:len(chain)]
+            lines = _edge_lines(groups, nearest_first=True) if chain else None
         if lines is None:
             return None
         travel, inliers = lines
@@ -922,6 +935,8 @@ class GeometricDetector:
             n, _ = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
                                    self.max_run_m, 0.35, self.max_landing_m)
             edges, nosing_levels = edges[:n], nosing_levels[:n]
+            if len(edges) == 1 and side_set_aside:
+                return None
             if len(edges) == 1:
                 # One nosing: its rise is the drop its jumps land on, where they agree on
                 # one within a step's range (landings far beyond scatter with noise and
