@@ -1937,13 +1937,14 @@ def _densest_per_group(s: np.ndarray, group: np.ndarray, starts: np.ndarray, win
     ``starts``: each group's first index; no group empty), the centre (the median of its
     values) of the ``window_m``-wide interval holding most of the group's values, the
     first such from the smallest; for the first group with ``first_nearest_share``, of
-    the nearest interval holding at least that share of the most (and 3). Sorted by
-    (group, value) as complex numbers, which NumPy orders lexicographically, so that each
-    window's count is one search with no rounding across groups."""
-    order = np.lexsort((s, group))
-    ss = s[order]
-    key = group + 1j * ss
-    hi = np.searchsorted(key, group + 1j * (ss + window_m), side="right")
+    the nearest interval holding at least that share of the most (and 3). Each group is
+    sorted and searched on its own: a window's count never crosses groups."""
+    ss = np.empty_like(s)
+    hi = np.empty(len(s), dtype=np.intp)
+    for lo_i, hi_i in zip(starts, [*starts[1:], len(s)]):
+        part = np.sort(s[lo_i:hi_i])
+        ss[lo_i:hi_i] = part
+        hi[lo_i:hi_i] = lo_i + np.searchsorted(part, part + window_m, side="right")
     counts = hi - np.arange(len(ss))
     most = np.maximum.reduceat(counts, starts)
     needed = most.astype(float)
