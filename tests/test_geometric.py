@@ -183,6 +183,22 @@ def test_stairwell_side_drop_off_is_set_aside_for_the_nosings(seed, index, steps
                                                          abs=0.01)
 
 
+@pytest.mark.parametrize("seed,index,preset,steps", [(4, 382, "mixed", 5),
+                                                     (77, 67, "obstacles", 3)])
+def test_two_far_risers_followed_on_to_a_third_are_a_flight(seed, index, preset, steps):
+    """Far flights up (4.9 and 3.7 m; the second behind a person) seen by their risers
+    alone, whose bands chain only two risers at one regular run: followed on over the
+    grid (_extend) to a third and more, they are flights (two risers alone are not)."""
+    sim, report = detect_rendered(seed, index, preset)
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert report.stairs.num_steps == steps
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.015)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.1)
+
+
 @pytest.mark.parametrize("index", [170, 264, 414])
 def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
     """Benchmark frames (seed 2026) 0.8-1.9 m before a flight down whose lower treads hide

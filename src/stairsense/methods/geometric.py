@@ -57,8 +57,8 @@ floor is found):
    height are not): far away or from a low camera only the risers show. Cut the non-flat
    points into height bands [k R, (k + 1) R] above the floor; for the right R each band
    piles up at one distance, one run further per band (:meth:`_riser_flight`; a wall
-   fills the band above as well, a riser does not); at least three risers, then followed
-   as in 5.
+   fills the band above as well, a riser does not); at least three risers, or two
+   beyond ``two_riser_min_distance_m`` followed on to a third; then followed as in 5.
 8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
    90 deg: its edges run away from the camera, along the image columns, where column
    walks cross none. Walking along the image rows instead: descending, its nosings are
@@ -208,6 +208,7 @@ class GeometricDetector:
                  min_two_edge_width_m: float = 0.35, image_top_share: float = 0.2,
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
+                 two_riser_min_distance_m: float = 2.0,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
                  camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
@@ -244,6 +245,7 @@ class GeometricDetector:
         self.max_heading_deg = max_heading_deg
         self.max_distance_m = max_distance_m
         self.max_landing_m = max_landing_m
+        self.two_riser_min_distance_m = two_riser_min_distance_m
         self.rise_std_scale = rise_std_scale
         self.rise_std_per_m = rise_std_per_m
         self.run_std_scale = run_std_scale
@@ -1100,12 +1102,19 @@ class GeometricDetector:
         # The risers' own distances must keep the regular run the bands were chained by.
         n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
                                0.35)
-        if n < 3:
+        if n < 2:
             return None
         edges, levels = edges[:n], levels[:n]
-        return self._extend(pts, {"hypothesis": "risers", "direction": "up",
-                                      "travel": travel, "edges": edges, "levels": levels,
-                                      "level_k": list(range(len(levels)))})
+        model = self._extend(pts, {"hypothesis": "risers", "direction": "up",
+                                   "travel": travel, "edges": edges, "levels": levels,
+                                   "level_k": list(range(len(levels)))})
+        # Two risers chained are a flight where it is followed on to a third (the bands'
+        # chain keeps one run: it stops at a landing) and lies far: nearer, a flight's
+        # treads show as levels, and two risers alone are a spiral's fanned risers.
+        if n == 2 and (len(model["edges"]) < 3
+                       or edges[0].distance_m < self.two_riser_min_distance_m):
+            return None
+        return model
 
     def _band_tolerance_m(self, range_m: float, fx: float) -> float:
         """How far (m) points of one riser or line spread along the travel direction at
