@@ -199,6 +199,18 @@ def test_two_far_risers_followed_on_to_a_third_are_a_flight(seed, index, preset,
         sim.truth.stairs.first_step.distance_m, abs=0.1)
 
 
+def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
+    """Benchmark frame 124 (seed 2026): a single step down 0.96 m before a camera 0.31 m
+    high, the lower floor between walls beyond. Jumps farther along that lower floor,
+    landing no lower, made a second nosing (2 steps); a nosing needs jumps that drop by
+    a rise."""
+    sim, report = detect_rendered(2026, 124)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 1
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+
+
 @pytest.mark.parametrize("index", [170, 264, 414])
 def test_lone_drop_off_is_not_taken_for_a_kerb_by_its_flying_pixels(index):
     """Benchmark frames (seed 2026) 0.8-1.9 m before a flight down whose lower treads hide

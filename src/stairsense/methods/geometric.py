@@ -925,6 +925,11 @@ class GeometricDetector:
             lo, hi = at[keep].min(), at[keep].max()
             drops = ((p[mine, 2] - beyond_z[mine] >= self.min_rise_m)
                      & (at >= lo - 0.05) & (at <= hi + 0.3))
+            if k > 0 and drops.sum() < self.min_edge_points:
+                # A nosing is where the surface drops by a rise or more: jumps onto the
+                # same lower level farther on (past a single step, the lower floor's own
+                # grazing rows) are none.
+                break
             on = drops if drops.sum() >= self.min_edge_points else keep
             edges.append(Edge(*_median_se(at[on]), lateral, int(keep.sum())))
         if not edges:
