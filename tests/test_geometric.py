@@ -199,6 +199,19 @@ def test_two_far_risers_followed_on_to_a_third_are_a_flight(seed, index, preset,
         sim.truth.stairs.first_step.distance_m, abs=0.1)
 
 
+def test_descending_flight_is_followed_past_its_landing_onto_weak_nosings():
+    """Benchmark frame 131 (seed 2026): 0.36 m before a flight down from a camera 1.46 m
+    high, two steps, a 1.4 m landing, three more. Past the landing, the first nosing is
+    well seen, the next in 5 points only: where the flight runs on at its first run, it
+    counts (four edges, each within 6 cm of the truth's; the fifth is not seen)."""
+    sim, report = detect_rendered(2026, 131)
+    assert report.label == sim.truth.label == "down"
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(found) == 4
+    assert found == pytest.approx(true_edges[:4], abs=0.06)
+
+
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
     """Benchmark frame 124 (seed 2026): a single step down 0.96 m before a camera 0.31 m
     high, the lower floor between walls beyond. Jumps farther along that lower floor,

@@ -49,7 +49,8 @@ floor is found):
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
    nosing as in 5. A nosing beyond the first seen in fewer than ``min_extension_points``
    points ends the hypothesis there (often a landing's far end or a turned flight), with
-   the whole flight as its fallback. Where no hypothesis makes a plausible flight, the
+   the whole flight as its fallback; the other way round where the whole flight crosses a
+   landing onto a well-seen nosing and runs on at its first run. Where no hypothesis makes a plausible flight, the
    first nosing (the floor's drop-off, the surest) is judged alone as a single step.
    Descending flights are judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one, or the levels make a
@@ -1001,6 +1002,13 @@ class GeometricDetector:
         first = flight(edges[:strong], nosing_levels[:strong])
         if first is None or whole is None:
             return first or whole
+        n, landing = _regular_prefix([e.distance_m for e in whole["edges"]],
+                                     0.5 * self.min_run_m, self.max_run_m, 0.35,
+                                     self.max_landing_m)
+        if landing is not None and landing + 1 < strong and n == len(whole["edges"]):
+            # Past a landing, a well-seen nosing and the run of those before it again:
+            # the weak nosings beyond it are the flight's.
+            return {**whole, "fallback": first}
         return {**first, "fallback": whole}
 
     def _riser_flight(self, pts: np.ndarray, steep: np.ndarray,
