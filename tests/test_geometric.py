@@ -212,6 +212,23 @@ def test_descending_flight_is_followed_past_its_landing_onto_weak_nosings():
     assert found == pytest.approx(true_edges[:4], abs=0.06)
 
 
+def test_descending_flight_is_followed_on_from_a_nosing_a_landing_beyond():
+    """Benchmark frame 215 (seed 2026): 0.48 m before a flight down (camera 1.06 m high),
+    two steps, a 1.36 m landing, eight more. The nosings' comb holds the landing's edge
+    (well seen) but not the weak nosings past it: followed on from that edge, the flight
+    counts four steps (was two), each within 6 cm of the truth's."""
+    sim, report = detect_rendered(2026, 215)
+    assert report.label == sim.truth.label == "down"
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(found) == 4
+    assert found == pytest.approx(true_edges[:4], abs=0.06)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.01)
+    assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
+                                                        abs=0.015)
+
+
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
     """Benchmark frame 124 (seed 2026): a single step down 0.96 m before a camera 0.31 m
     high, the lower floor between walls beyond. Jumps farther along that lower floor,

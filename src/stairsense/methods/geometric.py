@@ -50,7 +50,9 @@ floor is found):
    nosing as in 5. A nosing beyond the first seen in fewer than ``min_extension_points``
    points ends the hypothesis there (often a landing's far end or a turned flight), with
    the whole flight as its fallback; the other way round where the whole flight crosses a
-   landing onto a well-seen nosing and runs on at its first run. Where no hypothesis makes a plausible flight, the
+   landing onto a well-seen nosing and runs on at its first run. A flight whose last
+   nosing, well seen, lies a landing on is followed on from that nosing, where that
+   counts more steps than the flight before the landing with its turned leg. Where no hypothesis makes a plausible flight, the
    first nosing (the floor's drop-off, the surest) is judged alone as a single step.
    Descending flights are judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one, or the levels make a
@@ -936,12 +938,30 @@ class GeometricDetector:
         if not edges:
             return None
 
+        def followed(edges: list[Edge], nosing_levels: list[Level]) -> dict:
+            return self._extend(floor_grid, {
+                "hypothesis": hypothesis, "direction": "down", "travel": travel,
+                "edges": edges, "levels": nosing_levels,
+                "level_k": list(range(len(nosing_levels)))})
+
         def flight(edges: list[Edge], nosing_levels: list[Level]) -> dict | None:
             # Keep the regular part of the flight: plausible runs (flying pixels just
             # behind a lone drop-off make a false second nosing), each within 35 % of the
             # first, or a landing.
-            n, _ = _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
-                                   self.max_run_m, 0.35, self.max_landing_m)
+            distances = [e.distance_m for e in edges]
+            n, _ = _regular_prefix(distances, 0.5 * self.min_run_m, self.max_run_m, 0.35,
+                                   self.max_landing_m)
+            past = None
+            if (2 <= n == len(edges) - 1 and edges[n].points >= self.min_extension_points
+                    and self.max_run_m < distances[n] - distances[n - 1]
+                    <= self.max_landing_m):
+                # The last nosing, well seen, a landing on: the flight goes on past it
+                # where it is followed on from there and counts more steps so than
+                # without it (a landing's far end alone, or one a turned leg starts
+                # from, is no more of this flight).
+                past = followed(edges, nosing_levels)
+                if len(past["edges"]) == len(edges):
+                    past = None
             edges, nosing_levels = edges[:n], nosing_levels[:n]
             if len(edges) == 1 and side_set_aside:
                 return None
@@ -985,10 +1005,11 @@ class GeometricDetector:
                     nosing_levels = [*nosing_levels, max(below, key=lambda lev: lev.count)]
                 else:
                     return None
-            return self._turned_leg_down(self._extend(floor_grid, {
-                "hypothesis": hypothesis, "direction": "down", "travel": travel,
-                "edges": edges, "levels": nosing_levels,
-                "level_k": list(range(len(nosing_levels)))}), floor_grid, sideways, floor_z)
+            model = self._turned_leg_down(followed(edges, nosing_levels), floor_grid,
+                                          sideways, floor_z)
+            if past is not None and len(past["edges"]) > _steps_counted(model):
+                return past
+            return model
 
         # Nosings beyond the first seen in fewer points than the flight is followed by
         # (_extend) are often something else (a landing's far end, a turned flight): the
@@ -2216,6 +2237,11 @@ def _regular_prefix(distances: list[float], min_run_m: float, max_run_m: float,
             continue
         return i + 1, landing
     return len(distances), landing
+
+
+def _steps_counted(model: dict) -> int:
+    """The steps a flight hypothesis counts: its edges and its turned leg's."""
+    return len(model["edges"]) + len(model.get("turned", {}).get("edges", []))
 
 
 def _first_edges(model: dict, n: int) -> dict:
