@@ -416,6 +416,21 @@ def test_ascending_flight_is_followed_across_its_landing(index):
                                                         abs=0.02)
 
 
+def test_landing_noise_in_the_riser_band_short_of_the_riser_is_passed_over():
+    """Benchmark frame 416 (seed 2026): two steps up 3.4 m away, a 1.2 m landing, eleven
+    more. Range noise of the landing reaches into the next riser's band short of it, where
+    points above make it a wall: the next band beyond is the riser, and the flight goes
+    on (9 of 13 steps, was 2; the four beyond 6.7 m are not followed), each edge within
+    6 cm of the truth's (beyond 5 m 1.2 % of its range: 7.7 cm at 6.4 m)."""
+    sim, report = detect_rendered(2026, 416)
+    assert report.label == sim.truth.label == "up"
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(found) == 9
+    for edge, true in zip(found, true_edges):
+        assert edge == pytest.approx(true, abs=max(0.06, 0.012 * true))
+
+
 @pytest.mark.parametrize("index, at_least", [(53, 6), (94, 9)])
 def test_far_flight_is_followed_where_range_noise_spreads_the_next_riser(index, at_least):
     """Benchmark frames (seed 2026), flights up 3.8-4.6 m away (6 and 11 steps seen): range

@@ -1547,11 +1547,17 @@ class GeometricDetector:
                 i, j = np.searchsorted(s, [last + self.max_run_m, last + self.max_landing_m])
                 riser = s[i:j][in_riser_band(z[i:j])]
                 ends = np.searchsorted(riser, riser + 0.3 * run) - np.arange(len(riser))
-                start = np.flatnonzero(ends >= self.min_extension_points)
-                if len(start):
-                    edge = edge_near(float(np.median(
-                        riser[start[0]:start[0] + ends[start[0]]])), last)
-                    landing_crossed = edge is not None
+                # The nearest band of riser points that makes an edge (the landing's own
+                # range noise can reach into the band short of the riser).
+                tried_until = -np.inf
+                for k in np.flatnonzero(ends >= self.min_extension_points):
+                    if riser[k] < tried_until:
+                        continue  # within the band just tried
+                    edge = edge_near(float(np.median(riser[k:k + ends[k]])), last)
+                    if edge is not None:
+                        break
+                    tried_until = riser[k] + 0.3 * run
+                landing_crossed = edge is not None
             if edge is None:
                 break
             extended.append(edge)
