@@ -229,6 +229,19 @@ def test_descending_flight_is_followed_on_from_a_nosing_a_landing_beyond():
                                                         abs=0.015)
 
 
+def test_floor_at_the_foot_of_a_flight_down_is_no_further_step():
+    """Benchmark frame 40 (seed 2026): eleven steps down from 0.56 m, the floor at the
+    foot ending 0.2 m past the last nosing (a wall). Followed on, that strip of floor
+    passed for one more tread (12 steps); a nosing drops onto something a rise lower, and
+    the points beyond this one do not: 11 steps, each within 3 cm of the truth's."""
+    sim, report = detect_rendered(2026, 40)
+    assert report.label == sim.truth.label == "down"
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(found) == len(true_edges) == 11
+    assert found == pytest.approx(true_edges, abs=0.03)
+
+
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
     """Benchmark frame 124 (seed 2026): a single step down 0.96 m before a camera 0.31 m
     high, the lower floor between walls beyond. Jumps farther along that lower floor,

@@ -47,7 +47,8 @@ floor is found):
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
-   nosing as in 5. A nosing beyond the first seen in fewer than ``min_extension_points``
+   nosing as in 5 (each strip followed must end in a drop: where points lie beyond it but
+   hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the first seen in fewer than ``min_extension_points``
    points ends the hypothesis there (often a landing's far end or a turned flight), with
    the whole flight as its fallback; the other way round where the whole flight crosses a
    landing onto a well-seen nosing and runs on at its first run. A flight whose last
@@ -1520,6 +1521,14 @@ class GeometricDetector:
             lateral = _lateral_range(tb[box])
             if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
                 return None
+            if not up:
+                # A nosing drops onto what lies a rise or more lower: where points within
+                # a run beyond it show, but hardly any that low, the strip was the floor
+                # at the flight's foot, ending at a wall or a far edge of its own.
+                k0, k1 = np.searchsorted(s, [found, found + run])
+                lower = np.count_nonzero(z[k0:k1] < level - 0.5 * rise)
+                if k1 - k0 >= 2 * self.min_edge_points and lower < self.min_edge_points:
+                    return None
             return Edge(found, se, lateral, count)
 
         def riser_bottom(distance: float) -> float:
