@@ -48,9 +48,9 @@ floor is found):
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
    nosing as in 5 (each strip followed must end in a drop: where points lie beyond it but
-   hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the first seen in fewer than ``min_extension_points``
-   points ends the hypothesis there (often a landing's far end or a turned flight), with
-   the whole flight as its fallback; the other way round where the whole flight crosses a
+   hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the
+   first seen in fewer than ``min_extension_points`` points ends the hypothesis there
+   (often a landing's far end or a turned flight), with the whole flight as its fallback; the other way round where the whole flight crosses a
    landing onto a well-seen nosing and runs on at its first run. A flight whose last
    nosing, well seen, lies a landing on is followed on from that nosing, where that
    counts more steps than the flight before the landing with its turned leg. Where no hypothesis makes a plausible flight, the
