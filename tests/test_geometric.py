@@ -50,6 +50,19 @@ def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17,
     return sim.frame, sim.truth
 
 
+def assert_edges(sim, report, direction: str, count: int, tolerance_m: float,
+                 per_m: float = 0.0):
+    """The report and the truth are ``direction``, the report counts ``count`` steps and
+    each of its edges lies within max(``tolerance_m``, ``per_m`` x its range) of the
+    truth's edge of the same index."""
+    assert report.label == sim.truth.label == direction
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert len(found) == count
+    for edge, true in zip(found, true_edges):
+        assert edge == pytest.approx(true, abs=max(tolerance_m, per_m * true))
+
+
 @pytest.mark.parametrize("direction", ["up", "down"])
 def test_ideal_flight_geometry(direction):
     frame, truth = render_flight(direction, IdealSensor())
@@ -205,11 +218,7 @@ def test_descending_flight_is_followed_past_its_landing_onto_weak_nosings():
     well seen, the next in 5 points only: where the flight runs on at its first run, it
     counts (four edges, each within 6 cm of the truth's; the fifth is not seen)."""
     sim, report = detect_rendered(2026, 131)
-    assert report.label == sim.truth.label == "down"
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert len(found) == 4
-    assert found == pytest.approx(true_edges[:4], abs=0.06)
+    assert_edges(sim, report, "down", 4, 0.06)
 
 
 def test_descending_flight_is_followed_on_from_a_nosing_a_landing_beyond():
@@ -218,11 +227,7 @@ def test_descending_flight_is_followed_on_from_a_nosing_a_landing_beyond():
     (well seen) but not the weak nosings past it: followed on from that edge, the flight
     counts four steps (was two), each within 6 cm of the truth's."""
     sim, report = detect_rendered(2026, 215)
-    assert report.label == sim.truth.label == "down"
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert len(found) == 4
-    assert found == pytest.approx(true_edges[:4], abs=0.06)
+    assert_edges(sim, report, "down", 4, 0.06)
     assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
                                                          abs=0.01)
     assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,
@@ -235,11 +240,8 @@ def test_floor_at_the_foot_of_a_flight_down_is_no_further_step():
     passed for one more tread (12 steps); a nosing drops onto something a rise lower, and
     the points beyond this one do not: 11 steps, each within 3 cm of the truth's."""
     sim, report = detect_rendered(2026, 40)
-    assert report.label == sim.truth.label == "down"
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert len(found) == len(true_edges) == 11
-    assert found == pytest.approx(true_edges, abs=0.03)
+    assert sim.truth.stairs.num_steps == 11
+    assert_edges(sim, report, "down", 11, 0.03)
 
 
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
@@ -436,12 +438,7 @@ def test_landing_noise_in_the_riser_band_short_of_the_riser_is_passed_over():
     on (9 of 13 steps, was 2; the four beyond 6.7 m are not followed), each edge within
     6 cm of the truth's (beyond 5 m 1.2 % of its range: 7.7 cm at 6.4 m)."""
     sim, report = detect_rendered(2026, 416)
-    assert report.label == sim.truth.label == "up"
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert len(found) == 9
-    for edge, true in zip(found, true_edges):
-        assert edge == pytest.approx(true, abs=max(0.06, 0.012 * true))
+    assert_edges(sim, report, "up", 9, 0.06, per_m=0.012)
 
 
 @pytest.mark.parametrize("index, at_least", [(53, 6), (94, 9)])
