@@ -454,8 +454,11 @@ class GeometricDetector:
         def untilt(a: float, b: float) -> np.ndarray:
             """Remove the slopes (a, b) from ``pts``, ``raw`` and ``on_flat``; the new
             level peaks."""
-            for grid in (pts, raw, on_flat):
-                grid[..., 2] -= np.float32(a) * grid[..., 0] + np.float32(b) * grid[..., 1]
+            # z -= a x + b y: one C pass per grid, in place (``on_flat``, from np.take, is
+            # contiguous: its reshape is a view).
+            shear = np.array([[1, 0, 0], [0, 1, 0], [-a, -b, 1]], np.float32)
+            for grid in (pts, raw, on_flat.reshape(-1, 1, 3)):
+                cv2.transform(grid, shear, dst=grid)
             total[:] += a, b
             return _histogram_peaks(heights, LEVEL_BIN_M, 1.5, min_count, 0.05)
 
