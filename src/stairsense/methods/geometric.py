@@ -1166,25 +1166,36 @@ class GeometricDetector:
         flight of risers (:meth:`_riser_chain`): (score, rise, risers, their distances), or
         None without three risers whose points outnumber ``RISER_OUTLIER_SHARE`` of the
         bands' other points."""
+        if not len(rises):
+            return None
         bin_m = tol / 2.0
         s_bin = np.floor((s - s.min()) / bin_m).astype(np.intp)
         nb = int(s_bin.max()) + 3
+        # Every rise's (band, distance bin) counts at once: (rises, bands, bins), each
+        # rise's bands up to its highest (the rows above it are empty).
+        ratio = dz[None, :] / rises[:, None]
+        band = np.floor(ratio).astype(np.intp)
+        frac = ratio - band
+        core = (frac > RISER_CORE[0]) & (frac < RISER_CORE[1])
+        bands = band.max(axis=1) + 1
+        n_bands = int(bands.max())
+        rows, cols = np.nonzero(core)
+        hists = np.bincount((rows * n_bands + band[rows, cols]) * nb + s_bin[cols],
+                            minlength=len(rises) * n_bands * nb).reshape(
+            len(rises), n_bands, nb)
+        windows = hists[..., :-2] + hists[..., 1:-1] + hists[..., 2:]  # +-1.5 bins: +-0.75 tol
+        # A riser fills its own band only; a wall at that distance fills the next too.
+        riser_likes = windows.copy()
+        riser_likes[:, :-1] -= windows[:, 1:]
+        np.maximum(riser_likes, 0, out=riser_likes)
+        totals = hists.sum(axis=2)
         best = None
-        for rise in rises:
-            band = np.floor(dz / rise).astype(np.intp)
-            frac = dz / rise - band
-            core = (frac > RISER_CORE[0]) & (frac < RISER_CORE[1])
-            hist = np.bincount(band[core] * nb + s_bin[core],
-                               minlength=(band.max() + 1) * nb).reshape(-1, nb)
-            window = hist[:, :-2] + hist[:, 1:-1] + hist[:, 2:]  # +-1.5 bins: +-0.75 tol
-            # A riser fills its own band only; a wall at that distance fills the next too.
-            riser_like = window.copy()
-            riser_like[:-1] -= window[1:]
-            np.maximum(riser_like, 0, out=riser_like)
-            chain = self._riser_chain(riser_like, bin_m, tol)
+        for rise, k_bands, window, riser_like, total in zip(rises, bands, windows, riser_likes,
+                                                           totals):
+            chain = self._riser_chain(riser_like[:k_bands], bin_m, tol)
             n = len(chain)
             inliers = window[np.arange(n), chain]
-            outliers = hist.sum(axis=1)[:n] - inliers
+            outliers = total[:n] - inliers
             # Most points of the bands pile up at their risers (a slope or a wall spreads
             # them): the rise with most such points wins. Far off, the range noise and the
             # floor's noise in the lowest band spread a real flight's bands too: a flight
@@ -1206,12 +1217,17 @@ class GeometricDetector:
         three second risers are tried (a wall or a post can outnumber the first riser or
         the second); the chain with most risers, then most points, wins. Returns its
         bins."""
-        def peaks(row: np.ndarray, offset: int = 0) -> np.ndarray:
-            """The strongest three local maxima of ``row`` with enough points, as bins."""
-            padded = np.concatenate(([0], row, [0]))
-            top = np.flatnonzero((row >= self.min_edge_points) & (row >= padded[:-2])
-                                 & (row >= padded[2:]))
-            return offset + top[np.argsort(-row[top], kind="stable")][:3]
+        def peaks(row: np.ndarray, offset: int = 0) -> list[int]:
+            """The strongest three local maxima of ``row`` (zero beyond its ends) with
+            enough points, as bins. (Few bins have enough points: they are tested one by
+            one.)"""
+            values = row.tolist()
+            last = len(values) - 1
+            top = [i for i in np.flatnonzero(row >= self.min_edge_points).tolist()
+                   if (i == 0 or values[i] >= values[i - 1])
+                   and (i == last or values[i] >= values[i + 1])]
+            top.sort(key=lambda i: -values[i])  # stable: the nearer of equals first
+            return [offset + i for i in top[:3]]
 
         def within(lo: float, hi: float) -> tuple[int, int]:
             return int(np.ceil(lo)), min(int(np.floor(hi)), window.shape[1] - 1)
@@ -1221,8 +1237,8 @@ class GeometricDetector:
         for start in peaks(window[0]):
             lo, hi = within(start + self.min_run_m / bin_m, start + self.max_run_m / bin_m)
             seconds = (peaks(window[1, lo:hi + 1], lo) if len(window) > 1 and lo <= hi
-                       else np.zeros(0, dtype=np.intp))
-            for chain in [[int(start), int(b)] for b in seconds] or [[int(start)]]:
+                       else [])
+            for chain in [[start, b] for b in seconds] or [[start]]:
                 while len(chain) >= 2 and len(chain) < len(window):
                     prev, run = chain[-1], chain[1] - chain[0]
                     slack = 0.35 * run + tol / bin_m
@@ -1234,7 +1250,7 @@ class GeometricDetector:
                     if row.max() < self.min_edge_points:
                         break
                     chain.append(lo + int(np.argmax(row)))
-                count = int(window[np.arange(len(chain)), chain].sum())
+                count = sum(int(window[k, c]) for k, c in enumerate(chain))
                 if len(chain) > len(best) or (len(chain) == len(best) and count > best_count):
                     best, best_count = chain, count
         return best
