@@ -50,11 +50,13 @@ floor is found):
    nosing as in 5 (each strip followed must end in a drop: where points lie beyond it but
    hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the
    first seen in fewer than ``min_extension_points`` points ends the hypothesis there
-   (often a landing's far end or a turned flight), with the whole flight as its fallback; the other way round where the whole flight crosses a
-   landing onto a well-seen nosing and runs on at its first run. A flight whose last
-   nosing, well seen, lies a landing on is followed on from that nosing, where that
-   counts more steps than the flight before the landing with its turned leg. Where no hypothesis makes a plausible flight, the
-   first nosing (the floor's drop-off, the surest) is judged alone as a single step.
+   (often a landing's far end or a turned flight), with the whole flight as its
+   fallback; the other way round where the whole flight crosses a landing onto a
+   well-seen nosing and runs on at its first run. A flight whose last nosing, well seen,
+   lies a landing on is followed on from that nosing, where that counts more steps than
+   the flight before the landing with its turned leg. Where no hypothesis makes a
+   plausible flight, the first nosing (the floor's drop-off, the surest) is judged alone
+   as a single step.
    Descending flights are judged by this hypothesis where it makes a plausible flight.
 7. **Risers hypothesis** (ascending, where neither above makes one, or the levels make a
    single edge up: from a low camera the first tread is a level, the steps above eye
