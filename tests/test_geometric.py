@@ -1173,6 +1173,17 @@ def test_column_transitions_walk_up_each_column():
     assert _column_transitions(np.zeros((4, 3), np.int32)).shape == (0, 5)
 
 
+def test_low_power_424x240_bench_seat_filling_the_view_is_no_flight():
+    """Benchmark scene 138 (seed 2026) in the 424x240 mode: a bench 0.88 m before a camera
+    1.14 m high, its seat filling the bottom of the view and taken for the floor. Noise on
+    the seat's front made a sparse level a step lower, running into the seat in 4 image
+    columns, which passed for the real floor under a first tread (a flight up of three,
+    at 0.99): a real floor runs into the tread in ``min_extension_points`` columns."""
+    sim, report = detect_rendered(2026, 138, camera="d435-424x240")
+    assert sim.truth.label == "none"
+    assert report.label == "none", report.stairs
+
+
 def test_low_power_424x240_frames_are_detected():
     """Benchmark scene 97 (seed 2026) from the D435's 424x240 mode (848x480 binned: twice
     the range noise at one range), a flight up 1.2 m away: the grid is the same size, and

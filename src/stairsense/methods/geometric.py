@@ -556,12 +556,13 @@ class GeometricDetector:
         """Where an ascending flight starts: close to the first step, the first tread can
         fill the bottom of the image and pass for the floor. A level one step-like rise
         lower, within camera-height range, that runs into it in at least
-        ``min_edge_points`` image columns (``counts``, level by level) is the real floor
-        (repeated while one exists)."""
+        ``min_extension_points`` image columns (``counts``, level by level) is the real
+        floor (repeated while one exists; in fewer, it is as often noise strewn over a
+        seat's front)."""
         start = floor
         while True:
             below = [j for j in self._floors_a_step_below(levels, start)
-                     if counts[j, start] >= self.min_edge_points]
+                     if counts[j, start] >= self.min_extension_points]
             if not below:
                 return start
             start = max(below, key=lambda j: counts[j, start])
