@@ -244,6 +244,19 @@ def test_floor_at_the_foot_of_a_flight_down_is_no_further_step():
     assert_edges(sim, report, "down", 11, 0.03)
 
 
+def test_long_flight_down_is_followed_over_its_thin_lower_treads():
+    """Benchmark frame 192 (seed 2026): fourteen steps down from 0.73 m (camera 0.82 m
+    high). The lower treads are slivers behind the nosings; followed on, each in 6 points
+    or more (not 8: the floor at the foot is told apart by its missing drop), the flight
+    counts all fourteen (was 12), the first eight edges within 3 cm of the truth's."""
+    sim, report = detect_rendered(2026, 192)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 14
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert found[:8] == pytest.approx(true_edges[:8], abs=0.03)
+
+
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
     """Benchmark frame 124 (seed 2026): a single step down 0.96 m before a camera 0.31 m
     high, the lower floor between walls beyond. Jumps farther along that lower floor,

@@ -47,8 +47,9 @@ floor is found):
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
-   nosing as in 5 (each strip followed must end in a drop: where points lie beyond it but
-   hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the
+   nosing as in 5 (each strip in ``min_descending_extension_points``: lower treads are
+   slivers behind the nosings; and each must end in a drop: where points lie beyond it
+   but hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the
    first seen in fewer than ``min_extension_points`` points ends the hypothesis there
    (often a landing's far end or a turned flight), with the whole flight as its
    fallback; the other way round where the whole flight crosses a landing onto a
@@ -217,6 +218,7 @@ class GeometricDetector:
                  two_riser_min_distance_m: float = 2.0,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
+                 min_descending_extension_points: int = 6,
                  camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
                  confidence_offset: float = 1.544, rise_std_scale: float = 1.8,
                  rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
@@ -259,6 +261,7 @@ class GeometricDetector:
         self.search_run_min_rise_m = search_run_min_rise_m
         self.step_rule_range_m = tuple(step_rule_range_m)
         self.min_extension_points = min_extension_points
+        self.min_descending_extension_points = min_descending_extension_points
         self.camera_height_range_m = tuple(camera_height_range_m)
         self.confidence_scale = confidence_scale
         self.confidence_offset = confidence_offset
@@ -1520,7 +1523,8 @@ class GeometricDetector:
                 # (its top, or seen from below its slab's front and underside).
                 box = (zb > level + 0.65 * rise) & (zb < level + 1.15 * rise)
                 count = int(box.sum())
-            if count < self.min_extension_points:
+            if count < (self.min_extension_points if up
+                        else self.min_descending_extension_points):
                 return None
             if up and np.count_nonzero(at_top[i:j][box]) > self.image_top_share * count:
                 return None  # the riser runs out of the image: its nosing is unseen
