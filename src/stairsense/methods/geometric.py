@@ -35,8 +35,10 @@ floor is found):
    riser points, where seen, fix each foot line; an edge too thin to see (or found on the
    next edge's line) is placed from the others, in flights with at least
    ``min_seen_edges_to_fill`` edges seen; the flight is followed past its last level one
-   run at a time (:meth:`_extend`; ascending, also across one landing, to the nearest
-   riser band beyond it; a riser running out of the top of the image is not counted).
+   run at a time (:meth:`_extend`: each step seen in ``min_followed_points`` grid points,
+   a riser or, with fewer, an open riser's tread; ascending, also across one landing, to
+   the nearest riser band beyond it that makes an edge; a riser running out of the top of
+   the image is not counted).
    Ascending, a level must run straight into the next one up (a riser between): where the
    next level begins more than ``max_riser_advance_m`` farther on, a slope joins them (a
    ramp) and the flight ends there.
@@ -47,9 +49,8 @@ floor is found):
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
-   nosing as in 5 (each strip in ``min_descending_extension_points``: lower treads are
-   slivers behind the nosings; and each must end in a drop: where points lie beyond it
-   but hardly any a rise lower, it is the floor at the flight's foot). A nosing beyond the
+   nosing as in 5 (each strip must end in a drop: where points lie beyond it but hardly
+   any a rise lower, it is the floor at the flight's foot). A nosing beyond the
    first seen in fewer than ``min_extension_points`` points ends the hypothesis there
    (often a landing's far end or a turned flight), with the whole flight as its
    fallback; the other way round where the whole flight crosses a landing onto a
@@ -218,7 +219,7 @@ class GeometricDetector:
                  two_riser_min_distance_m: float = 2.0,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 min_descending_extension_points: int = 6,
+                 min_followed_points: int = 6,
                  camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
                  confidence_offset: float = 1.544, rise_std_scale: float = 1.8,
                  rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
@@ -261,7 +262,7 @@ class GeometricDetector:
         self.search_run_min_rise_m = search_run_min_rise_m
         self.step_rule_range_m = tuple(step_rule_range_m)
         self.min_extension_points = min_extension_points
-        self.min_descending_extension_points = min_descending_extension_points
+        self.min_followed_points = min_followed_points
         self.camera_height_range_m = tuple(camera_height_range_m)
         self.confidence_scale = confidence_scale
         self.confidence_offset = confidence_offset
@@ -1447,9 +1448,11 @@ class GeometricDetector:
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
         show risers only), each band starting where the riser before it was measured to
-        end; descending, the visible strip of the last tread, whose far
-        end is the next nosing. The run comes from the edges found, or for a single
-        ascending edge from the riser band that best fits one. ``floor_grid``: the
+        end; descending, the visible strip of the last tread, whose far end is the next
+        nosing; either in ``min_followed_points`` grid points (far off and down a flight,
+        a step shows in few; the bands' own tests and, descending, the drop beyond each
+        strip keep walls and the floor at the foot out). The run comes from the edges
+        found, or for a single ascending edge from the riser band that best fits one. ``floor_grid``: the
         frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN compares False: those
         points drop out). A riser running out of the top of the image (over
         ``image_top_share`` of its points in the grid's top two rows) is not counted:
@@ -1517,14 +1520,13 @@ class GeometricDetector:
             sb, tb, zb = s[i:j], t[i:j], z[i:j]
             box = in_riser_band(zb) if up else np.abs(zb - level) < max(0.03, 0.25 * rise)
             count = int(box.sum())
-            open_riser = up and count < self.min_extension_points
+            open_riser = up and count < self.min_followed_points
             if open_riser:
                 # Open risers: air between the treads. The next tread begins at the edge
                 # (its top, or seen from below its slab's front and underside).
                 box = (zb > level + 0.65 * rise) & (zb < level + 1.15 * rise)
                 count = int(box.sum())
-            if count < (self.min_extension_points if up
-                        else self.min_descending_extension_points):
+            if count < self.min_followed_points:
                 return None
             if up and np.count_nonzero(at_top[i:j][box]) > self.image_top_share * count:
                 return None  # the riser runs out of the image: its nosing is unseen
