@@ -949,6 +949,13 @@ class GeometricDetector:
         if not edges:
             return None
 
+        def regular(edges: list[Edge]) -> tuple[int, int | None]:
+            # The regular part of a flight of nosings: plausible runs (flying pixels just
+            # behind a lone drop-off make a false second nosing), each within 35 % of the
+            # first, or a landing (_regular_prefix).
+            return _regular_prefix([e.distance_m for e in edges], 0.5 * self.min_run_m,
+                                   self.max_run_m, 0.35, self.max_landing_m)
+
         def followed(edges: list[Edge], nosing_levels: list[Level]) -> dict:
             return self._extend(floor_grid, {
                 "hypothesis": hypothesis, "direction": "down", "travel": travel,
@@ -956,15 +963,11 @@ class GeometricDetector:
                 "level_k": list(range(len(nosing_levels)))})
 
         def flight(edges: list[Edge], nosing_levels: list[Level]) -> dict | None:
-            # Keep the regular part of the flight: plausible runs (flying pixels just
-            # behind a lone drop-off make a false second nosing), each within 35 % of the
-            # first, or a landing.
-            distances = [e.distance_m for e in edges]
-            n, _ = _regular_prefix(distances, 0.5 * self.min_run_m, self.max_run_m, 0.35,
-                                   self.max_landing_m)
+            # Keep the regular part of the flight.
+            n, _ = regular(edges)
             past = None
             if (2 <= n == len(edges) - 1 and edges[n].points >= self.min_extension_points
-                    and self.max_run_m < distances[n] - distances[n - 1]
+                    and self.max_run_m < edges[n].distance_m - edges[n - 1].distance_m
                     <= self.max_landing_m):
                 # The last nosing, well seen, a landing on: the flight goes on past it
                 # where it is followed on from there and counts more steps so than
@@ -1034,9 +1037,7 @@ class GeometricDetector:
         first = flight(edges[:strong], nosing_levels[:strong])
         if first is None or whole is None:
             return first or whole
-        n, landing = _regular_prefix([e.distance_m for e in whole["edges"]],
-                                     0.5 * self.min_run_m, self.max_run_m, 0.35,
-                                     self.max_landing_m)
+        n, landing = regular(whole["edges"])
         if landing is not None and landing + 1 < strong and n == len(whole["edges"]):
             # Past a landing, a well-seen nosing and the run of those before it again:
             # the weak nosings beyond it are the flight's.
@@ -1147,19 +1148,16 @@ class GeometricDetector:
         # The risers' own distances must keep the regular run the bands were chained by.
         n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
                                0.35)
-        if n < 2:
+        # Two risers chained are a flight where they lie far (nearer, a flight's treads
+        # show as levels, and two risers alone are a spiral's fanned risers) and it is
+        # followed on to a third (the bands' chain keeps one run: it stops at a landing).
+        if n < 2 or (n == 2 and edges[0].distance_m < self.two_riser_min_distance_m):
             return None
         edges, levels = edges[:n], levels[:n]
         model = self._extend(pts, {"hypothesis": "risers", "direction": "up",
                                    "travel": travel, "edges": edges, "levels": levels,
                                    "level_k": list(range(len(levels)))})
-        # Two risers chained are a flight where it is followed on to a third (the bands'
-        # chain keeps one run: it stops at a landing) and lies far: nearer, a flight's
-        # treads show as levels, and two risers alone are a spiral's fanned risers.
-        if n == 2 and (len(model["edges"]) < 3
-                       or edges[0].distance_m < self.two_riser_min_distance_m):
-            return None
-        return model
+        return model if len(model["edges"]) >= 3 else None
 
     def _band_tolerance_m(self, range_m: float, fx: float) -> float:
         """How far (m) points of one riser or line spread along the travel direction at
@@ -1452,9 +1450,9 @@ class GeometricDetector:
         nosing; either in ``min_followed_points`` grid points (far off and down a flight,
         a step shows in few; the bands' own tests and, descending, the drop beyond each
         strip keep walls and the floor at the foot out). The run comes from the edges
-        found, or for a single ascending edge from the riser band that best fits one. ``floor_grid``: the
-        frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN compares False: those
-        points drop out). A riser running out of the top of the image (over
+        found, or for a single ascending edge from the riser band that best fits one.
+        ``floor_grid``: the frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN
+        compares False: those points drop out). A riser running out of the top of the image (over
         ``image_top_share`` of its points in the grid's top two rows) is not counted:
         its top, the step's nosing, is unseen."""
         edges: list[Edge] = model["edges"]
