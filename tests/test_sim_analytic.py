@@ -212,3 +212,49 @@ def test_meshes_have_outward_normals():
         n = triangle_normals(v, t)
         outward = (v[t].mean(axis=1) - v.mean(axis=0))
         assert np.all(np.einsum("ij,ij->i", n, outward) > 0)
+
+
+def _cast_both(scene, pose, camera):
+    """The renderer's sparse cast and a cast through every pixel: (depth, triangle) each."""
+    from stairsense.geometry import normalized_coordinates
+
+    renderer = Renderer(scene)
+    x, y = normalized_coordinates(camera)
+    world_from_camera = pose.world_from_camera()
+    rotation, origin = world_from_camera.astype(np.float32), pose.position_m.astype(np.float32)
+    sparse = renderer._cast_sparse(rotation, origin, x, y, world_from_camera, camera)
+    every = renderer._cast(np.arange(camera.width * camera.height), rotation, origin, x, y)
+    return renderer, sparse, every
+
+
+@pytest.mark.parametrize("case", ["thin", "obstacles", "railings"])
+def test_sparse_cast_hits_what_casting_every_pixel_hits(case):
+    """Pixels filled in between cast grid pixels hit what their own rays hit, even objects
+    thinner than the grid's spacing: a 4 mm rod and an 8 mm cube 3 m off (under a pixel),
+    people and pots, railing bars. Where the triangles differ, they are coplanar (a tie)."""
+    from stairsense.sim import generate
+
+    camera = CAM
+    if case == "thin":
+        scene = _scene(((-5, -5, -0.1), (5, 5, 0.0), "floor"), ((3.2, -3, 0), (3.3, 3, 2.5), "wall"),
+                       ((3.0, -1.0, 1.000), (3.004, 1.0, 1.004), "other"),
+                       ((3.0, 0.3, 0.80), (3.008, 0.308, 0.808), "other"),
+                       ((2.9, -1.2, 0.7), (2.904, -1.196, 1.3), "other"))
+        pose = CameraPose(np.array([0.0, 0.0, 1.0]), 0.0, 5.0, 1.0)
+    else:
+        preset = generate.PRESETS["obstacles" if case == "obstacles" else "stairs"]
+        rng = np.random.default_rng([5, 1 if case == "obstacles" else 8])
+        family = "straight:up" if case == "obstacles" else "landing:up"
+        scene = generate.sample_scene(rng, family, preset)
+        pose = generate.sample_pose(rng, scene)
+        camera = CAMERA_PRESETS["d435-848x480"]
+    renderer, (t_sparse, prim_sparse), (t_every, prim_every) = _cast_both(scene, pose, camera)
+    hit = np.isfinite(t_every)
+    assert np.array_equal(np.isfinite(t_sparse), hit)
+    np.testing.assert_allclose(t_sparse[hit], t_every[hit], rtol=1e-5)
+    differ = prim_sparse != prim_every
+    planes = renderer._planes
+    assert np.allclose(planes[prim_sparse[differ]], planes[prim_every[differ]], atol=1e-5)
+    if case == "thin":  # the rod, the cube and the bar are all seen, and only by few pixels
+        seen = np.bincount(prim_every[hit], minlength=len(planes))
+        assert all(0 < seen[12 * k: 12 * k + 12].sum() < 2000 for k in (2, 3, 4))

@@ -2,7 +2,12 @@
 
 Rays leave the optical centre through pixel centres with direction
 ``R_world_from_camera @ ((u - cx) / fx, (v - cy) / fy, 1)``; since that direction has unit
-camera-frame z, Open3D's hit distance *is* the z-depth. Colour is Lambert shading of the
+camera-frame z, Open3D's hit distance *is* the z-depth. Only every fourth row and column
+is cast at first. A pixel halfway between grid pixels that all hit one triangle, and
+farther from every projected triangle edge than from them, hits that triangle as well
+(nothing can come between without an edge nearby), so its depth is its ray's
+intersection with the triangle's plane; so the grid is refined twice, to every pixel,
+casting only the pixels it does not settle. Colour is Lambert shading of the
 materials' albedo textures under a directional light plus ambient, with a Blinn-Phong
 highlight on shiny materials; textures are display-space albedo and the shading is
 gamma-encoded (1 / 2.2) before it multiplies them.
@@ -16,7 +21,7 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.geometry import normalized_coordinates, rotation_from_pitch_roll
-from stairsense.sim._kernels import shade_pixels, world_rays
+from stairsense.sim._kernels import edge_bands, fill_between_grid, shade_pixels, world_rays
 from stairsense.sim.materials import TEXTURE_SIZE
 from stairsense.sim.mesh import rotation_z, triangle_normals
 from stairsense.sim.scenes import Scene
@@ -95,13 +100,18 @@ class Renderer:
         self._scene.add_triangles(o3d.core.Tensor(arrays["vertices"]),
                                   o3d.core.Tensor(arrays["triangles"]))
         self._o3d = o3d
-        self._tri_v0 = arrays["vertices"][arrays["triangles"][:, 0]]
-        self._tri_normals = triangle_normals(arrays["vertices"],
-                                             arrays["triangles"].astype(np.int64)).astype(
-            np.float32)
+        triangles = arrays["triangles"].astype(np.int64)
+        self._tri_vertices = arrays["vertices"].astype(np.float64)[triangles]  # (T, 3, 3)
+        self._tri_v0 = arrays["vertices"][triangles[:, 0]]
+        normals = triangle_normals(arrays["vertices"].astype(np.float64), triangles)
+        self._planes = np.column_stack([normals, np.einsum("ij,ij->i", normals,
+                                                           self._tri_vertices[:, 0])])
+        self._tri_normals = normals.astype(np.float32)
+        self._hit_normals = np.vstack([self._tri_normals, np.zeros((1, 3), np.float32)])
         textures, periods, shininess, wet = scene.materials.atlas()
         self._texels = textures.reshape(-1, 3)
-        self._grey = self._texels.mean(axis=1)
+        # The channel mean, summed as numpy's mean does it (faster over a 3-long axis).
+        self._grey = (self._texels[:, 0] + self._texels[:, 1] + self._texels[:, 2]) / np.float32(3)
         self._texel_per_m = (TEXTURE_SIZE / periods).astype(np.float32)
         self._shininess = shininess
         self._wet = wet
@@ -116,12 +126,10 @@ class Renderer:
                rng: np.random.Generator) -> RenderResult:
         h, w = intrinsics.height, intrinsics.width
         origin = np.asarray(pose.position_m, dtype=np.float32)
-        rays = np.empty((h * w, 6), dtype=np.float32)
-        inv_len = np.empty(h * w, dtype=np.float32)
         x, y = normalized_coordinates(intrinsics)
-        world_rays(pose.world_from_camera().astype(np.float32), origin, x, y, rays, inv_len)
-        hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
-                                     nthreads=self._threads)
+        world_from_camera = pose.world_from_camera()
+        rotation = world_from_camera.astype(np.float32)
+        t_hit, prim = self._cast_sparse(rotation, origin, x, y, world_from_camera, intrinsics)
         n = h * w
         depth = np.empty(n, dtype=np.float32)
         color = np.empty((n, 3), dtype=np.uint8)
@@ -134,8 +142,7 @@ class Renderer:
         n_dot_l_tri, shade_tri = self._triangle_shading(origin, light, lighting)
         background = (np.asarray(lighting.background, np.float32)
                       * np.float32(lighting.intensity ** (1 / 2.2)))
-        shade_pixels(hits["t_hit"].numpy(), hits["primitive_ids"].numpy(),
-                     hits["primitive_normals"].numpy(), rays[:, 3:], inv_len, origin,
+        shade_pixels(t_hit, prim, self._hit_normals, rotation, x, y, origin,
                      self._material, self._tags, shade_tri, n_dot_l_tri, self._texel_per_m,
                      self._shininess, self._wet, self._texels, self._grey, TEXTURE_SIZE,
                      background, light, np.float32(0.6 * lighting.intensity),
@@ -146,6 +153,38 @@ class Renderer:
         kind, step, instance = (tags[:, k].reshape(h, w) for k in range(3))
         return RenderResult(depth_ideal_m=depth.reshape(h, w), color=color.reshape(h, w, 3),
                             kind=kind, step=step, instance=instance, surface=surface)
+
+    def _cast(self, pixels, rotation, origin, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """Open3D cast through ``pixels`` (flat indices): z-depths (inf: miss) and triangle
+        ids (T: miss). ``rotation`` (float32 world from camera), ``origin``, ``x``, ``y`` as
+        in :func:`~stairsense.sim._kernels.world_rays`."""
+        rays = np.empty((len(pixels), 6), np.float32)
+        world_rays(rotation, origin, x, y, pixels, rays)
+        hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
+                                     nthreads=self._threads)
+        t_hit = hits["t_hit"].numpy()
+        prim = np.where(np.isfinite(t_hit), hits["primitive_ids"].numpy(), len(self._planes))
+        return t_hit, prim.astype(np.int64)
+
+    def _cast_sparse(self, rotation, origin, x, y, world_from_camera, intrinsics):
+        """First hits through every pixel, (H*W,) z-depths and triangle ids as
+        :meth:`_cast`: a cast of the grid of every fourth row and column, then grids twice
+        and four times as fine filled from it where they follow and cast where they do not
+        (module docstring)."""
+        h, w = len(y), len(x)
+        t_hit = np.empty(h * w, np.float32)
+        prim = np.empty(h * w, np.int64)
+        coarse = (np.arange(0, h, 4)[:, None] * w + np.arange(0, w, 4)).ravel()
+        t_hit[coarse], prim[coarse] = self._cast(coarse, rotation, origin, x, y)
+        camera_vertices = (self._tri_vertices - origin.astype(np.float64)) @ world_from_camera
+        for step in (2, 1):
+            bands = np.zeros((h, w), bool)
+            edge_bands(camera_vertices, intrinsics.fx, intrinsics.fy, intrinsics.cx,
+                       intrinsics.cy, 1e-4, float(step), bands)
+            todo = fill_between_grid(step, bands, rotation, origin, x, y, self._planes,
+                                     len(self._planes), t_hit, prim)
+            t_hit[todo], prim[todo] = self._cast(todo, rotation, origin, x, y)
+        return t_hit, prim
 
     def _triangle_shading(self, origin, light, lighting: Lighting):
         """Per triangle (plus the miss sentinel): n.l with the normal turned towards the
