@@ -99,9 +99,11 @@ def shade_pixels(t_hit, prim, tri_normals, world_from_camera, x, y, origin, tri_
         scale = texel_per_m[m]
         k = (m * texture_size + (int(v * scale) & mask)) * texture_size + (int(u * scale) & mask)
         out_grey[i] = grey[k]
-        e_dot_l = -(dx * light[0] + dy * light[1] + dz * light[2]) * inv_len
-        n_dot_h = (n_dot_l_tri[tri] + cos_inc) / math.sqrt(max(2.0 + 2.0 * e_dot_l, 1e-6))
-        spec = min(max(n_dot_h, 0.0), 1.0) ** 24 * spec_gain * shininess[m]
+        spec = 0.0
+        if shininess[m] > 0.0:
+            e_dot_l = -(dx * light[0] + dy * light[1] + dz * light[2]) * inv_len
+            n_dot_h = (n_dot_l_tri[tri] + cos_inc) / math.sqrt(max(2.0 + 2.0 * e_dot_l, 1e-6))
+            spec = min(max(n_dot_h, 0.0), 1.0) ** 24 * spec_gain * shininess[m]
         shade = shade_tri[tri]
         for c in range(3):
             out_tags[i, c] = tri_tags[tri, c]
