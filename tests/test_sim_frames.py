@@ -130,3 +130,14 @@ def test_written_dataset_loads_through_the_readers(tmp_path, schemas):
         raw = frame.depth_m[finite] / 0.001
         assert np.allclose(raw, np.round(raw), atol=1e-3)
         assert (tmp_path / f"{stem}.labels.png").stat().st_size > 0
+
+
+def test_jobs_render_the_same_files(tmp_path):
+    """Frames rendered in two worker processes are byte for byte those of one process."""
+    one, two = tmp_path / "one", tmp_path / "two"
+    kwargs = {"n": 5, "seed": 13, "preset": "mixed", "camera": "d435-424x240",
+              "progress": False}
+    assert write_dataset(one, jobs=1, **kwargs) == write_dataset(two, jobs=2, **kwargs)
+    names = sorted(p.name for p in one.iterdir())
+    assert len(names) == 5 * 5 + 1 and names == sorted(p.name for p in two.iterdir())
+    assert all((one / name).read_bytes() == (two / name).read_bytes() for name in names)

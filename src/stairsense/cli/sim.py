@@ -54,6 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="depth sensor model: d435 (noise, holes, edge artefacts), "
                              "d435-noisy (the same in poor conditions: twice the noise) or "
                              f"ideal (exact depth) (default {DEFAULT_SENSOR})")
+    parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
+                        help="render in J processes (the files do not depend on it; a walk "
+                             "preset renders in one) (default 1)")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress bar (default: shown when stderr is a terminal)")
 
@@ -88,6 +91,7 @@ def run(args: argparse.Namespace) -> int:
     from stairsense.sim.dataset import write_dataset
 
     manifest = write_dataset(out, args.n, args.seed, preset=args.preset, camera=args.camera,
-                             sensor=args.sensor, progress=False if args.no_progress else None)
+                             sensor=args.sensor, progress=False if args.no_progress else None,
+                             jobs=args.jobs)
     print(summary(manifest, out))
     return 0

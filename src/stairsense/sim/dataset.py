@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import multiprocessing
 import sys
 from pathlib import Path
 
@@ -11,7 +12,7 @@ from tqdm import tqdm
 
 from stairsense.io import write_camera, write_color, write_depth_png
 from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, TRUTH_SUFFIX
-from stairsense.sim.generate import PRESETS, SimFrame, iter_frames
+from stairsense.sim.generate import PRESETS, SimFrame, check_preset, iter_frames, render_frame
 
 
 def write_sim_frame(out_dir: Path, stem: str, sim: SimFrame) -> None:
@@ -27,9 +28,40 @@ def write_sim_frame(out_dir: Path, stem: str, sim: SimFrame) -> None:
     (out_dir / f"{stem}{TRUTH_SUFFIX}").write_text(json.dumps(truth, indent=1) + "\n")
 
 
+def _written(out_dir: Path, sim: SimFrame) -> tuple[str, str, str]:
+    """Write one frame's files; returns its stem, label and scene family."""
+    write_sim_frame(out_dir, sim.frame.source, sim)
+    return sim.frame.source, sim.truth.label, sim.truth.extra["truth"]["family"]
+
+
+def _render_and_write(task: tuple) -> tuple[str, str, str]:
+    """A worker's job: frame ``index`` of a single-frame preset, ``task`` = (out_dir,
+    seed, index, preset, camera, sensor)."""
+    out_dir, seed, index, preset, camera, sensor = task
+    return _written(Path(out_dir), render_frame(seed, index, preset, camera=camera,
+                                                sensor=sensor))
+
+
+def _written_frames(out: Path, n: int, seed: int, preset: str, camera, sensor, jobs: int):
+    """Render and write the ``n`` frames, yielding (stem, label, family) in frame order.
+    Independent frames spread over ``jobs`` processes (a frame depends on its seed and
+    index alone, so the files do not depend on ``jobs``); a walk is one sequence and is
+    rendered in this process."""
+    check_preset(preset, camera)
+    if jobs == 1 or PRESETS[preset].sequence:
+        for sim in iter_frames(seed, n, preset, camera=camera, sensor=sensor):
+            yield _written(out, sim)
+        return
+    tasks = [(str(out), seed, i, preset, camera, sensor) for i in range(n)]
+    # Spawned, not forked: the parent's Open3D and numba thread pools do not survive a fork.
+    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
+        yield from pool.imap(_render_and_write, tasks, chunksize=4)
+
+
 def write_dataset(out_dir, n: int, seed: int, preset: str = "mixed", camera: str | None = None,
-                  sensor: str = "d435", progress: bool | None = None) -> dict:
-    """Render ``n`` frames of ``preset`` into ``out_dir``; returns the manifest it writes.
+                  sensor: str = "d435", progress: bool | None = None, jobs: int = 1) -> dict:
+    """Render ``n`` frames of ``preset`` into ``out_dir`` with ``jobs`` processes; returns
+    the manifest it writes.
 
     ``progress=None`` shows a progress bar on an interactive stderr only.
     """
@@ -40,12 +72,9 @@ def write_dataset(out_dir, n: int, seed: int, preset: str = "mixed", camera: str
     stems = []
     bar = tqdm(total=n, desc=f"sim {preset}", unit="frame", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
-    for sim in iter_frames(seed, n, preset, camera=camera, sensor=sensor):
-        stem = sim.frame.source
-        write_sim_frame(out, stem, sim)
+    for stem, label, family in _written_frames(out, n, seed, preset, camera, sensor, jobs):
         stems.append(stem)
-        counts[sim.truth.label] = counts.get(sim.truth.label, 0) + 1
-        family = sim.truth.extra["truth"]["family"]
+        counts[label] = counts.get(label, 0) + 1
         families[family] = families.get(family, 0) + 1
         bar.update(1)
     bar.close()

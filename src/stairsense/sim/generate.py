@@ -307,13 +307,18 @@ def render_sequence(seed: int, n: int, preset: str = "walk-up", sensor: str = "d
                             WALK_IMU_TILT_SIGMA_DEG, f"{preset}_{k:05d}", k, k / fps)
 
 
-def iter_frames(seed: int, n: int, preset: str = "mixed", camera: str | None = None,
-                sensor: str = "d435"):
-    """Yield the ``n`` SimFrames of a preset: independent frames, or one sequence."""
+def check_preset(preset: str, camera: str | None = None) -> None:
+    """ValueError unless ``preset`` and ``camera`` (None: the preset's mix) are known."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
     if camera is not None and camera not in CAMERA_PRESETS:
         raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(CAMERA_PRESETS)}")
+
+
+def iter_frames(seed: int, n: int, preset: str = "mixed", camera: str | None = None,
+                sensor: str = "d435"):
+    """Yield the ``n`` SimFrames of a preset: independent frames, or one sequence."""
+    check_preset(preset, camera)
     if PRESETS[preset].sequence:
         yield from render_sequence(seed, n, preset, sensor=sensor, camera=camera)
     else:
