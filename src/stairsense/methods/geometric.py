@@ -1918,6 +1918,16 @@ def _column_transitions(level_of: np.ndarray) -> np.ndarray:
     return np.column_stack([src_row, c, prev_lab[r, c], lab[r, c], h - 1 - r])
 
 
+@functools.lru_cache(maxsize=16)
+def _hough_normals(lo_deg: float, hi_deg: float) -> np.ndarray:
+    """(A, 2) unit normals of the Hough search, 2 deg apart from ``lo_deg`` to ``hi_deg``
+    (read-only: cached)."""
+    angles = np.radians(np.arange(lo_deg, hi_deg + 0.5, 2.0))
+    normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    normals.flags.writeable = False
+    return normals
+
+
 def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first: bool = False,
                 angles_deg=(-80.0, 80.0)) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Parallel lines through 2-D point groups with outliers: a Hough search over the
@@ -1926,25 +1936,32 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
     foot at floor height). Returns (unit normal, inlier mask per group) or None."""
-    angles = np.radians(np.arange(angles_deg[0], angles_deg[1] + 0.5, 2.0))
-    normals = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    half = 0.5 * window_m
+    normals = _hough_normals(float(angles_deg[0]), float(angles_deg[1]))
+    n_angles = len(normals)
     # All groups at once: points per half-window bin, per group and angle, counted from
     # each group's own lowest projection; a window is two adjacent bins.
     sizes = np.array([len(g) for g in groups])
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    s = np.concatenate(groups) @ normals.T  # (N, A)
+    points = np.concatenate(groups)
+    s = points @ normals.T  # (N, A)
     group = np.repeat(np.arange(len(groups)), sizes)
-    # Non-negative: truncation is the floor.
-    bins = ((s - np.minimum.reduceat(s, starts, axis=0)[group]) / half).astype(np.intp)
-    nb = int(bins.max()) + 2
-    cells = (group[:, None] * len(angles) + np.arange(len(angles))) * nb + bins
-    hist = np.bincount(cells.ravel(), minlength=len(groups) * len(angles) * nb).reshape(
-        len(groups), len(angles), nb)
-    score = (hist[..., :-1] + hist[..., 1:]).max(axis=2).sum(axis=0)
+    s -= np.minimum.reduceat(s, starts, axis=0)[group]
+    s /= 0.5 * window_m
+    bins = s.astype(np.intp)  # non-negative: truncation is the floor
+    # One row of bins per group and angle, as long as the group's reach plus a first
+    # slot. Each point counts in its bin and in the one before, so that a slot holds the
+    # window of its bin and the one before (the first slot: bin 0 alone, less than its
+    # window); a row's largest slot is its best window.
+    length = np.maximum.reduceat(bins.max(axis=1), starts) + 2  # per group
+    row_start = np.concatenate([[0], np.cumsum(np.repeat(length, n_angles))[:-1]])
+    bins += (row_start.reshape(len(groups), n_angles) + 1)[group]
+    cells = bins.ravel()
+    hist = np.bincount(np.concatenate([cells, cells - 1]),
+                       minlength=int(row_start[-1] + length[-1]))
+    score = np.maximum.reduceat(hist, row_start).reshape(len(groups), n_angles).sum(axis=0)
     best = normals[int(np.argmax(score))]
     normal = best
-    points = np.concatenate(groups).astype(float)
+    points = points.astype(float)
     for _ in range(2):
         s = points @ normal
         centres = _densest_per_group(s, group, starts, window_m,
