@@ -102,12 +102,12 @@ class Renderer:
         self._o3d = o3d
         triangles = arrays["triangles"].astype(np.int64)
         self._tri_vertices = arrays["vertices"].astype(np.float64)[triangles]  # (T, 3, 3)
-        self._tri_v0 = arrays["vertices"][triangles[:, 0]]
         normals = triangle_normals(arrays["vertices"].astype(np.float64), triangles)
         self._planes = np.column_stack([normals, np.einsum("ij,ij->i", normals,
                                                            self._tri_vertices[:, 0])])
-        self._tri_normals = normals.astype(np.float32)
-        self._hit_normals = np.vstack([self._tri_normals, np.zeros((1, 3), np.float32)])
+        self._miss = len(triangles)  # the triangle id of rays that hit nothing
+        # Per triangle plus the miss sentinel, as the shading kernel takes them.
+        self._hit_normals = np.vstack([normals, np.zeros((1, 3))]).astype(np.float32)
         textures, periods, shininess, wet = scene.materials.atlas()
         self._texels = textures.reshape(-1, 3)
         # The channel mean, summed as numpy's mean does it (faster over a 3-long axis).
@@ -163,7 +163,7 @@ class Renderer:
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
         t_hit = hits["t_hit"].numpy()
-        prim = np.where(np.isfinite(t_hit), hits["primitive_ids"].numpy(), len(self._planes))
+        prim = np.where(np.isfinite(t_hit), hits["primitive_ids"].numpy(), self._miss)
         return t_hit, prim.astype(np.int64)
 
     def _cast_sparse(self, rotation, origin, x, y, world_from_camera, intrinsics):
@@ -182,15 +182,16 @@ class Renderer:
             edge_bands(camera_vertices, intrinsics.fx, intrinsics.fy, intrinsics.cx,
                        intrinsics.cy, 1e-4, float(step), bands)
             todo = fill_between_grid(step, bands, rotation, origin, x, y, self._planes,
-                                     len(self._planes), t_hit, prim)
+                                     self._miss, t_hit, prim)
             t_hit[todo], prim[todo] = self._cast(todo, rotation, origin, x, y)
         return t_hit, prim
 
     def _triangle_shading(self, origin, light, lighting: Lighting):
         """Per triangle (plus the miss sentinel): n.l with the normal turned towards the
         camera (faces are flat and double-sided), and the gamma-encoded Lambert shade."""
-        towards = np.sign(np.einsum("ij,ij->i", self._tri_normals, origin - self._tri_v0))
-        n_dot_l = np.append((self._tri_normals @ light) * towards, 0.0).astype(np.float32)
+        normals = self._hit_normals[:-1]
+        towards = np.sign(np.einsum("ij,ij->i", normals, origin - self._tri_vertices[:, 0]))
+        n_dot_l = np.append((normals @ light) * towards, 0.0).astype(np.float32)
         shade = ((lighting.ambient + (1.0 - lighting.ambient) * np.clip(n_dot_l, 0.0, None))
                  * lighting.intensity) ** (1 / 2.2)
         return n_dot_l, shade.astype(np.float32)
