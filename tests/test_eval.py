@@ -218,7 +218,7 @@ def test_dataset_errors_name_the_folder_or_file(tmp_path):
     assert err.value.path == str(tmp_path)
     write_sample(tmp_path, "a")
     (tmp_path / "a.depth.png").unlink()
-    with pytest.raises(InputError, match="no depth image beside it") as err:
+    with pytest.raises(InputError, match="no depth image or scan beside it") as err:
         find_samples(tmp_path)
     assert err.value.path == str(tmp_path / "a.truth.json")
 

@@ -14,6 +14,16 @@ if TYPE_CHECKING:
 DEFAULT_METHOD = "geometric"
 
 
+def add_cloud_frame_argument(parser: argparse.ArgumentParser) -> None:
+    from stairsense.io.frames import CLOUD_FRAMES
+
+    parser.add_argument("--cloud-frame", choices=CLOUD_FRAMES, default=CLOUD_FRAMES[0],
+                        help="frame of point cloud files' points (and of a camera JSON's "
+                             "gravity beside them): camera (x right, y down, z forward, as "
+                             "SPEC) or lidar (x forward, y left, z up, as a LiDAR's driver "
+                             "publishes them) (default camera)")
+
+
 def add_model_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", type=Path, metavar="FILE",
                         help="model file for the learned method(s) (from 'stairsense train'; "

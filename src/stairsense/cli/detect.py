@@ -19,7 +19,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
+from stairsense.cli._common import (
+    DEFAULT_METHOD,
+    add_cloud_frame_argument,
+    add_model_argument,
+    build_detectors,
+)
 from stairsense.errors import InputError
 from stairsense.io.sinks import report_line
 from stairsense.io.sources import FileSource, read_input_list
@@ -37,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "<stem>.camera.json beside each depth image)")
     parser.add_argument("--list", type=Path, metavar="FILE", dest="list_file",
                         help="more inputs, one 'depth_path [camera_path]' a line")
+    add_cloud_frame_argument(parser)
     parser.add_argument("--method", default=DEFAULT_METHOD, metavar="NAME",
                         help=f"detection method (default {DEFAULT_METHOD})")
     add_model_argument(parser)
@@ -49,6 +55,6 @@ def run(args: argparse.Namespace) -> int:
     if not inputs:
         raise InputError("no inputs: give DEPTH paths or --list FILE")
     detector = build_detectors([args.method], args.model)[args.method]
-    for frame in FileSource(inputs, args.camera):
+    for frame in FileSource(inputs, args.camera, cloud_frame=args.cloud_frame):
         print(report_line(detector.detect(frame)), flush=True)
     return 0

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from stairsense.errors import InputError
+from stairsense.geometry.organized import ring_grid
 from stairsense.io import (
     intrinsics_from_organized,
     load_frame,
@@ -27,7 +28,13 @@ from stairsense.io import (
     read_point_cloud,
 )
 from stairsense.io._files import read_image, read_json
-from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, TRUTH_SUFFIX, read_truth
+from stairsense.io.dataset_files import (
+    DEPTH_SUFFIX,
+    MANIFEST,
+    SCAN_SUFFIX,
+    TRUTH_SUFFIX,
+    read_truth,
+)
 from stairsense.io.frames import MAX_FIT_RMS_PX
 from stairsense.types import CameraIntrinsics
 
@@ -136,11 +143,15 @@ def describe_cloud(path: Path) -> list[str]:
             lines.append(f"read as: depth image (pinhole fit {rms:.3f} px RMS, "
                          f"fx {intrinsics.fx:.1f} fy {intrinsics.fy:.1f} "
                          f"cx {intrinsics.cx:.1f} cy {intrinsics.cy:.1f})")
-        else:
-            fit = "no pinhole fit" if not math.isfinite(rms) else f"pinhole fit {rms:.2f} px RMS"
-            lines.append(f"read as: unorganized points ({fit}; not the camera frame)")
+            return lines
+        fit = "no pinhole fit" if not math.isfinite(rms) else f"pinhole fit {rms:.2f} px RMS"
+        lines.append(f"read as: unorganized points ({fit}; not a camera's grid)")
     else:
         lines.append("read as: unorganized points")
+    rings = ring_grid(points[finite])
+    if rings is not None:
+        lines.append(f"LiDAR rings: {rings.shape[0]} rings x {rings.shape[1]} firings within "
+                     "60 deg of the optical axis (the camera frame's z)")
     return lines
 
 
@@ -178,6 +189,9 @@ def describe_dataset(path: Path) -> list[str]:
                          manifest_path)
     stems = manifest["stems"]
     complete = sum((folder / f"{stem}{DEPTH_SUFFIX}").is_file() for stem in stems)
+    scans = sum((folder / f"{stem}{SCAN_SUFFIX}").is_file() for stem in stems)
+    present = (f"{scans} LiDAR scans present" if scans and not complete
+               else f"{complete} depth images present")
 
     def counts(d: dict) -> str:
         ordered = sorted(d.items(), key=lambda kv: (-kv[1], kv[0]))
@@ -185,9 +199,10 @@ def describe_dataset(path: Path) -> list[str]:
 
     return ["simulator data set",
             f"preset: {manifest['preset']} ({manifest.get('description', '')})",
-            (f"seed: {manifest['seed']}, camera: {manifest.get('camera') or 'preset mix'}, "
+            (f"seed: {manifest['seed']}, camera: "
+             f"{'none' if scans and not complete else manifest.get('camera') or 'preset mix'}, "
             f"sensor: {manifest.get('sensor', '-')}"),
-            f"frames: {manifest['frames']} ({complete} depth images present)",
+            f"frames: {manifest['frames']} ({present})",
             f"labels: {counts(manifest['labels'])}",
             f"families: {counts(manifest['families'])}"]
 

@@ -28,7 +28,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from stairsense.cli._common import DEFAULT_METHOD, add_model_argument, build_detectors
+from stairsense.cli._common import (
+    DEFAULT_METHOD,
+    add_cloud_frame_argument,
+    add_model_argument,
+    build_detectors,
+)
 from stairsense.cli.sim import int_at_least
 from stairsense.errors import InputError
 from stairsense.io._files import write_json
@@ -50,6 +55,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_model_argument(parser)
     parser.add_argument("--camera", type=Path, metavar="CAM.json",
                         help="camera JSON of depth images that have none beside them")
+    add_cloud_frame_argument(parser)
     parser.add_argument("--out", type=Path, metavar="DIR",
                         help=f"write {REPORTS_FILE} and {SUMMARY_FILE} here instead of "
                              "reports on stdout (created if missing)")
@@ -103,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
     topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu", "color")
               if getattr(args, f"{k}_topic") is not None}
     source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
-                         topics=topics, realsense=realsense_options(args))
+                         topics=topics, realsense=realsense_options(args),
+                         cloud_frame=args.cloud_frame)
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         stream = open(args.out / REPORTS_FILE, "w", encoding="utf-8")  # noqa: SIM115

@@ -2,8 +2,9 @@
 
 Writes, per frame, ``<stem>.depth.png`` (16-bit, 1 mm units), ``<stem>.color.png``,
 ``<stem>.camera.json``, ``<stem>.truth.json`` (the true SPEC report) and
-``<stem>.labels.png`` (per-pixel labels), plus a ``dataset.json`` manifest; then prints how
-many frames of each label and scene family it wrote.
+``<stem>.labels.png`` (per-pixel labels), or with a LiDAR sensor ``<stem>.pcd`` (the scan's
+returns in the camera frame) and ``<stem>.truth.json``, plus a ``dataset.json`` manifest;
+then prints how many frames of each label and scene family it wrote.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ def int_at_least(minimum: int):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from stairsense.sim.generate import CAMERA_PRESETS, PRESETS, SENSORS
+    from stairsense.sim.lidar import LIDARS
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = "presets:\n" + "\n".join(
@@ -50,10 +52,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"scene recipe (default {DEFAULT_PRESET}; see below)")
     parser.add_argument("--camera", choices=list(CAMERA_PRESETS), default=None,
                         help="depth stream mode for every frame (default: the preset's mix)")
-    parser.add_argument("--sensor", choices=list(SENSORS), default=DEFAULT_SENSOR,
-                        help="depth sensor model: d435 (noise, holes, edge artefacts), "
-                             "d435-noisy (the same in poor conditions: twice the noise) or "
-                             f"ideal (exact depth) (default {DEFAULT_SENSOR})")
+    parser.add_argument("--sensor", choices=[*SENSORS, *LIDARS], default=DEFAULT_SENSOR,
+                        help="sensor model: d435 (noise, holes, edge artefacts), "
+                             "d435-noisy (the same in poor conditions: twice the noise), "
+                             "ideal (exact depth), or a spinning LiDAR scanning from the "
+                             "camera's place, level: os1-128, os1-64 (Ouster OS1, 45 deg "
+                             "vertical field), os0-128 (OS0, 90 deg) (single-frame presets, "
+                             f"no --camera) (default {DEFAULT_SENSOR})")
     parser.add_argument("--jobs", type=int_at_least(1), default=1, metavar="J",
                         help="render in J processes (the files do not depend on it; a walk "
                              "preset renders in one) (default 1)")
@@ -72,14 +77,18 @@ def _table(title: str, counts: dict[str, int], total: int) -> list[str]:
 def summary(manifest: dict, out: Path) -> str:
     """The table printed after a run: frames per label and per family, and where they are."""
     n = manifest["frames"]
-    camera = manifest["camera"] or "preset mix"
+    from stairsense.sim.lidar import LIDARS
+
+    camera = ("none (LiDAR)" if manifest["sensor"] in LIDARS
+              else manifest["camera"] or "preset mix")
     lines = [(f"wrote {n} frame{'s' if n != 1 else ''} to {out}/ (preset {manifest['preset']}, "
              f"seed {manifest['seed']}, camera {camera}, sensor {manifest['sensor']})")]
     labels = {label: manifest["labels"].get(label, 0) for label in ("up", "down", "none")}
     lines += _table("label", {k: v for k, v in labels.items() if v}, n)
     lines += _table("family", manifest["families"], n)
-    lines.append("files per frame: <stem>.depth.png .color.png .camera.json .truth.json "
-                 ".labels.png")
+    lines.append("files per frame: " + ("<stem>.pcd .truth.json" if manifest["sensor"] in LIDARS
+                                        else "<stem>.depth.png .color.png .camera.json "
+                                             ".truth.json .labels.png"))
     lines.append(f"manifest: {out / MANIFEST}")
     return "\n".join(lines)
 

@@ -3,8 +3,9 @@
 A folder qualifies when it holds ``<stem>.truth.json`` files (SPEC reports of the true
 values; ``stairsense sim`` writes such folders), each with its depth image
 ``<stem>.depth.png`` or ``<stem>.depth.npy`` beside it, and the camera JSON that
-:func:`stairsense.io.load_frame` finds beside that (``<stem>.camera.json``). Frames are
-taken in the sorted order of their truth file names.
+:func:`stairsense.io.load_frame` finds beside that (``<stem>.camera.json``), or with its
+camera-frame point cloud ``<stem>.pcd`` (a LiDAR scan). Frames are taken in the sorted
+order of their truth file names.
 """
 
 from __future__ import annotations
@@ -14,7 +15,13 @@ from pathlib import Path
 
 from stairsense.errors import InputError
 from stairsense.io import load_frame
-from stairsense.io.dataset_files import DEPTH_SUFFIXES, MANIFEST, TRUTH_SUFFIX, read_truth
+from stairsense.io.dataset_files import (
+    DEPTH_SUFFIXES,
+    MANIFEST,
+    SCAN_SUFFIX,
+    TRUTH_SUFFIX,
+    read_truth,
+)
 from stairsense.types import Frame, StairReport
 
 
@@ -28,11 +35,13 @@ class Sample:
 
 def _depth_beside(truth_path: Path) -> Path:
     stem = truth_path.name.removesuffix(TRUTH_SUFFIX)
-    candidates = [truth_path.with_name(stem + suffix) for suffix in DEPTH_SUFFIXES]
+    candidates = [truth_path.with_name(stem + suffix)
+                  for suffix in (*DEPTH_SUFFIXES, SCAN_SUFFIX)]
     found = next((c for c in candidates if c.is_file()), None)
     if found is None:
-        raise InputError(f"no depth image beside it (expected {stem}{DEPTH_SUFFIXES[0]} or "
-                         f"{stem}{DEPTH_SUFFIXES[1]})", truth_path)
+        raise InputError(f"no depth image or scan beside it (expected {stem}"
+                         f"{DEPTH_SUFFIXES[0]}, {stem}{DEPTH_SUFFIXES[1]} or "
+                         f"{stem}{SCAN_SUFFIX})", truth_path)
     return found
 
 

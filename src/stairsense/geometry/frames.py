@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
-# Floor-from-camera rotation of a level camera: camera z -> floor x, x -> -y, y -> -z.
-_LEVEL = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+# Camera axes to a sensor's own body axes (ROS REP 103: x forward, y left, z up; as a
+# LiDAR's driver publishes its points): camera z -> x, x -> -y, y -> -z,
+# ``p_lidar = LIDAR_FROM_CAMERA @ p_camera``. For a level camera it is also the
+# floor-from-camera rotation.
+LIDAR_FROM_CAMERA = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
 def floor_from_camera_rotation(gravity_cam) -> np.ndarray:
@@ -37,7 +40,7 @@ def rotation_from_pitch_roll(pitch_down_deg: float, roll_deg: float = 0.0) -> np
     p, r = np.radians(pitch_down_deg), np.radians(roll_deg)
     pitch = np.array([[np.cos(p), 0.0, np.sin(p)], [0.0, 1.0, 0.0], [-np.sin(p), 0.0, np.cos(p)]])
     roll = np.array([[np.cos(r), -np.sin(r), 0.0], [np.sin(r), np.cos(r), 0.0], [0.0, 0.0, 1.0]])
-    return pitch @ _LEVEL @ roll
+    return pitch @ LIDAR_FROM_CAMERA @ roll
 
 
 def gravity_from_rotation(floor_from_camera: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
 """Organized point grids: subsampled depth to points, edge-preserving smoothing, normals.
 
 A *grid* is an (h, w, 3) float32 array of points (NaN where invalid) laid out like the
-depth image it came from, possibly subsampled by ``(row_step, col_step)``.
+depth image it came from, possibly subsampled by ``(row_step, col_step)``, or like a
+spinning LiDAR's rings and firings (:func:`ring_grid`).
 """
 
 from __future__ import annotations
@@ -11,6 +12,9 @@ import numpy as np
 
 from stairsense.geometry.pointcloud import normalized_coordinates
 from stairsense.types import CameraIntrinsics, Frame
+
+RING_GAP_DEG = 0.05  # elevations this far apart are two LiDAR rings, not one
+MIN_RINGS, MAX_RINGS = 16, 512
 
 
 def grid_steps(shape: tuple[int, int], rows: int = 240, cols: int = 212) -> tuple[int, int]:
@@ -115,6 +119,65 @@ def range_image(points_m: np.ndarray, max_pixels: int = 640 * 480
     np.minimum.at(flat, v[inside] * width + u[inside], p[inside, 2])
     depth = np.where(np.isfinite(flat), flat, np.nan).astype(np.float32).reshape(height, width)
     return depth, intrinsics
+
+
+def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray | None:
+    """The image grid of a spinning LiDAR's cloud: (rings, columns, 3) float32 camera-frame
+    points, row 0 the highest ring, columns by azimuth from the left, NaN where a firing
+    returned nothing; only the points within ``max_azimuth_deg`` of the optical axis (z).
+
+    ``points_m`` (N, 3): camera-frame points, unorganized (a driver's dense cloud) or not.
+    A LiDAR's beams fire at fixed elevations: its points fall into a few dozen to a few
+    hundred rings of one elevation each, well apart (at least 0.1 deg); the columns are
+    the firings' common azimuth step. None where the points show no such rings (a depth
+    camera's cloud, whose elevations run continuously; a LiDAR cloud turned out of its
+    own frame, whose rings tilt). The nearest point takes a shared cell."""
+    p = np.asarray(points_m, dtype=np.float64)
+    p = p[np.isfinite(p).all(axis=1)]
+    horizontal = np.hypot(p[:, 0], p[:, 2])
+    azimuth = np.degrees(np.arctan2(p[:, 0], p[:, 2]))
+    keep = (np.abs(azimuth) <= max_azimuth_deg) & (horizontal > 0.05)
+    p, horizontal, azimuth = p[keep], horizontal[keep], azimuth[keep]
+    if len(p) < 1000:
+        return None
+    elevation = np.degrees(np.arctan2(-p[:, 1], horizontal))
+    order = np.argsort(elevation)
+    e = elevation[order]
+    # Rings: runs of elevations with no gap of RING_GAP_DEG inside.
+    starts = np.flatnonzero(np.diff(e) > RING_GAP_DEG) + 1
+    ring_sorted = np.zeros(len(e), dtype=np.intp)
+    ring_sorted[starts] = 1
+    ring_sorted = np.cumsum(ring_sorted)
+    n_rings = int(ring_sorted[-1]) + 1
+    if not MIN_RINGS <= n_rings <= MAX_RINGS:
+        return None
+    bounds = np.concatenate([[0], starts, [len(e)]])
+    spread = np.maximum.reduceat(e, bounds[:-1]) - np.minimum.reduceat(e, bounds[:-1])
+    centres = np.add.reduceat(e, bounds[:-1]) / np.diff(bounds)
+    # Each ring a thin line of elevations, far narrower than the spacing between rings.
+    if np.median(spread) > 0.25 * float(np.median(np.diff(centres))):
+        return None
+    ring = np.empty(len(e), dtype=np.intp)
+    ring[order] = n_rings - 1 - ring_sorted  # row 0: the highest ring
+    # The azimuth step: the median gap between neighbours along a ring (one sort of ring
+    # and azimuth in one key: azimuths lie within +-180 deg).
+    along = np.sort(ring * 360.0 + azimuth)
+    gaps = np.diff(along)
+    gaps = gaps[(gaps > 1e-6) & (gaps < 180.0)]
+    if not len(gaps):
+        return None
+    step = float(np.median(gaps))
+    column = np.rint((azimuth - azimuth.min()) / step).astype(np.intp)
+    n_columns = int(column.max()) + 1
+    if n_columns > 8 * len(p) / n_rings:  # scattered, not firings at a common step
+        return None
+    cell = ring * n_columns + column
+    # Sorted by cell, then range (under 1e4 m: one key, exact in float64 for these cells).
+    nearest = np.argsort(cell * 1e4 + np.linalg.norm(p, axis=1))
+    first = nearest[np.flatnonzero(np.diff(cell[nearest], prepend=-1))]
+    grid = np.full((n_rings * n_columns, 3), np.nan, dtype=np.float32)
+    grid[cell[first]] = p[first]
+    return grid.reshape(n_rings, n_columns, 3)
 
 
 def frame_depth_image(frame: Frame) -> tuple[np.ndarray, CameraIntrinsics] | None:

@@ -1,7 +1,7 @@
 """The files of a data set folder, as ``stairsense sim`` writes it and ``eval`` and ``info``
-read it: per frame ``<stem>.depth.png`` (or ``.depth.npy``), ``<stem>.camera.json`` and
-``<stem>.truth.json`` (a SPEC report of the true values), and one ``dataset.json``
-manifest for the folder."""
+read it: per frame ``<stem>.depth.png`` (or ``.depth.npy``) and ``<stem>.camera.json``, or
+a LiDAR scan's ``<stem>.pcd``, and ``<stem>.truth.json`` (a SPEC report of the true
+values), and one ``dataset.json`` manifest for the folder."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from stairsense.types import StairReport
 MANIFEST = "dataset.json"
 DEPTH_SUFFIX = ".depth.png"
 DEPTH_SUFFIXES = (DEPTH_SUFFIX, ".depth.npy")
+SCAN_SUFFIX = ".pcd"
 TRUTH_SUFFIX = ".truth.json"
 
 

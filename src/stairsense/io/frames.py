@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from stairsense.errors import InputError
+from stairsense.geometry.frames import LIDAR_FROM_CAMERA
 from stairsense.io.camera import read_camera
 from stairsense.io.color import COLOR_SUFFIXES, read_color
 from stairsense.io.depth import read_depth
@@ -18,6 +19,9 @@ DEPTH_SUFFIXES = (".png", ".npy")
 CLOUD_SUFFIXES = (".pcd", ".ply")
 PCLZF_DEPTH_SUFFIX = "_depth.pclzf"
 CAMERA_SUFFIX = ".camera.json"
+# The frames a point cloud file's points may be in: SPEC's camera frame (x right, y down,
+# z forward), or a LiDAR's own (x forward, y left, z up; ROS REP 103), turned to it.
+CLOUD_FRAMES = ("camera", "lidar")
 # An organized cloud becomes a depth image when a pinhole camera reprojects it this well.
 MAX_FIT_RMS_PX = 0.5
 
@@ -58,7 +62,7 @@ def _image_frame(path, camera_path, color_path, index: int) -> Frame:
                  index=index)
 
 
-def _cloud_frame(path, camera_path, color_path, index: int) -> Frame:
+def _cloud_frame(path, camera_path, color_path, index: int, cloud_frame: str) -> Frame:
     if color_path is not None:
         raise InputError("a point cloud carries its own colours; colour files go with depth "
                          "images", color_path)
@@ -66,6 +70,10 @@ def _cloud_frame(path, camera_path, color_path, index: int) -> Frame:
     if camera_path is None:
         camera_path = _companion(frame_stem(path), (CAMERA_SUFFIX,))
     gravity = None if camera_path is None else read_camera(camera_path).gravity
+    if cloud_frame == "lidar":
+        # Row vectors: p_camera = p_lidar @ LIDAR_FROM_CAMERA (its inverse is its transpose).
+        cloud.points_m = cloud.points_m @ LIDAR_FROM_CAMERA.astype(np.float32)
+        gravity = None if gravity is None else tuple(np.asarray(gravity) @ LIDAR_FROM_CAMERA)
     if cloud.organized_shape is not None:
         grid = cloud.points_m.reshape(*cloud.organized_shape, 3)
         intrinsics, rms_px = intrinsics_from_organized(grid)
@@ -96,7 +104,8 @@ def _pclzf_frame(path, camera_path, color_path, index: int) -> Frame:
                  index=index)
 
 
-def load_frame(depth_path, camera_path=None, color_path=None, index: int = 0) -> Frame:
+def load_frame(depth_path, camera_path=None, color_path=None, index: int = 0,
+               cloud_frame: str = "camera") -> Frame:
     """Load one frame; the kind of input is chosen by the suffix of ``depth_path``.
 
     - ``.png`` / ``.npy`` depth image: the camera JSON is ``camera_path`` or
@@ -106,7 +115,10 @@ def load_frame(depth_path, camera_path=None, color_path=None, index: int = 0) ->
       within :data:`MAX_FIT_RMS_PX` becomes a depth frame with the fitted intrinsics and
       the cloud's colours; any other cloud an unorganized frame of its valid points
       (finite, not the origin). A camera JSON (``camera_path`` or beside the cloud), when
-      present, gives only gravity.
+      present, gives only gravity. ``cloud_frame`` (:data:`CLOUD_FRAMES`) is the frame of
+      the cloud's points and of that gravity: ``"lidar"`` turns both from a LiDAR's own
+      axes (x forward, y left, z up) to the camera frame, the LiDAR's x axis the optical
+      axis.
     - ``*_depth.pclzf`` (PCL ImageGrabber): intrinsics from the ImageGrabber XML
       ``camera_path`` or ``<prefix>.xml`` beside it; colour from ``color_path`` or
       ``<prefix>_rgb.pclzf``.
@@ -114,13 +126,16 @@ def load_frame(depth_path, camera_path=None, color_path=None, index: int = 0) ->
     ``index`` is stored as the frame number. Every problem with the files raises
     :class:`InputError` naming the file.
     """
+    if cloud_frame not in CLOUD_FRAMES:
+        raise ValueError(f"unknown cloud frame {cloud_frame!r}; choose from "
+                         f"{', '.join(CLOUD_FRAMES)}")
     if not Path(depth_path).exists():  # before looking for its companions
         raise InputError("cannot read file (no such file)", depth_path)
     suffix = Path(depth_path).suffix.lower()
     if suffix in DEPTH_SUFFIXES:
         return _image_frame(depth_path, camera_path, color_path, index)
     if suffix in CLOUD_SUFFIXES:
-        return _cloud_frame(depth_path, camera_path, color_path, index)
+        return _cloud_frame(depth_path, camera_path, color_path, index, cloud_frame)
     if suffix == ".pclzf":
         return _pclzf_frame(depth_path, camera_path, color_path, index)
     raise InputError(f"unsupported input '{suffix}' (expected .png, .npy, .pcd, .ply or "

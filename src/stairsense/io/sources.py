@@ -94,28 +94,33 @@ def is_frame_file(path: Path, camera: Path | None = None) -> bool:
 class FileSource:
     """Frames read from files: ``inputs`` (depth path, camera path or None) in order;
     ``camera`` is the camera JSON of the inputs that name none (default: the one beside
-    each file)."""
+    each file); ``cloud_frame`` the frame of point cloud files' points
+    (:data:`~stairsense.io.frames.CLOUD_FRAMES`)."""
 
     def __init__(self, inputs: Sequence[tuple[Path, Path | None]], camera: Path | None = None,
-                 name: str = "files"):
+                 name: str = "files", cloud_frame: str = "camera"):
         self.inputs = list(inputs)
         self.camera = camera
         self.name = name
+        self.cloud_frame = cloud_frame
         self.frames_total = len(self.inputs)
 
     @classmethod
-    def from_folder(cls, folder: Path, camera: Path | None = None) -> FileSource:
+    def from_folder(cls, folder: Path, camera: Path | None = None,
+                    cloud_frame: str = "camera") -> FileSource:
         """Every frame file of ``folder`` (:func:`is_frame_file`), in sorted name order."""
         paths = sorted(p for p in Path(folder).iterdir()
                        if p.is_file() and is_frame_file(p, camera))
         if not paths:
             raise InputError("folder holds no depth images with a camera JSON, point clouds "
                              "or *_depth.pclzf frames", folder)
-        return cls([(p, None) for p in paths], camera, name=f"folder {folder}")
+        return cls([(p, None) for p in paths], camera, name=f"folder {folder}",
+                   cloud_frame=cloud_frame)
 
     def __iter__(self) -> Iterator[Frame]:
         for index, (depth, camera) in enumerate(self.inputs):
-            yield load_frame(depth, camera or self.camera, index=index)
+            yield load_frame(depth, camera or self.camera, index=index,
+                             cloud_frame=self.cloud_frame)
 
 
 class SimSource:
@@ -144,14 +149,15 @@ class SimSource:
 
 def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 0,
                 sim_camera: str | None = None, topics: dict | None = None,
-                realsense: dict | None = None) -> Source:
+                realsense: dict | None = None, cloud_frame: str = "camera") -> Source:
     """The source a ``stairsense run`` SOURCE names: ``sim:PRESET`` (``n`` frames of seed
     ``seed``, camera preset ``sim_camera``), ``realsense[:SERIAL]`` (a live camera) or a
     RealSense recording (``.bag``, ``.db3``; ``realsense``: RealSenseSource options), a ROS
     2 bag (a rosbag2 folder, an ``.mcap`` or ``.db3`` file; ``topics``: ``depth_topic`` /
     ``info_topic`` / ``imu_topic`` where given), a folder, an input list file (``.txt`` /
     ``.list``) or one frame file.
-    ``camera``: the camera JSON of file inputs that have none beside them. InputError
+    ``camera``: the camera JSON of file inputs that have none beside them;
+    ``cloud_frame``: the frame of point cloud files (:class:`FileSource`). InputError
     naming the source when it is none of these."""
     from stairsense.io.realsense import LIVE, RECORDING_SUFFIXES, RealSenseSource
     from stairsense.io.ros2bag import Ros2BagSource, is_ros2_bag
@@ -172,11 +178,12 @@ def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 
     if is_ros2_bag(path):
         return Ros2BagSource(path, **(topics or {}))
     if path.is_dir():
-        return FileSource.from_folder(path, camera)
+        return FileSource.from_folder(path, camera, cloud_frame)
     if not path.exists():
         raise InputError("no such file or folder (a SOURCE is realsense[:SERIAL], a "
                          "recording or ROS 2 bag, a folder, an input list, a frame file or "
                          "sim:PRESET)", path)
     if path.suffix.lower() in LIST_SUFFIXES:
-        return FileSource(read_input_list(path), camera, name=f"list {path}")
-    return FileSource([(path, None)], camera, name=str(path))
+        return FileSource(read_input_list(path), camera, name=f"list {path}",
+                          cloud_frame=cloud_frame)
+    return FileSource([(path, None)], camera, name=str(path), cloud_frame=cloud_frame)

@@ -120,8 +120,11 @@ floor is found):
    hypotheses fit the same flight (first edge, heading and run agree), the chosen one
    takes the edges the other found beyond its last (``extra["steps_from"]``).
 
-Unorganized camera-frame point clouds (PCD / PLY) are first turned into a depth image by
-a virtual pinhole camera fitted to them (:func:`stairsense.geometry.organized.range_image`).
+Unorganized camera-frame point clouds (PCD / PLY) are first organized: a spinning LiDAR's
+into its rings and firings (:func:`stairsense.geometry.organized.ring_grid`), whose rows
+stand for the image's, its range noise ``lidar_range_sigma_m`` everywhere; any other
+cloud into a depth image by a virtual pinhole camera fitted to it
+(:func:`stairsense.geometry.organized.range_image`).
 Frames the method cannot use (too few valid points, no floor, no plausible flight) give
 ``none`` with a reason in ``extra["reason"]``.
 """
@@ -142,6 +145,7 @@ from stairsense.geometry.organized import (
     frame_depth_image,
     grid_points,
     grid_steps,
+    ring_grid,
     row_differences,
     smooth_along_rows,
 )
@@ -168,6 +172,7 @@ FLOOR_SEEN_OVER = 0.05
 # Most points where a riser stands must be steep (not flat): see _riser_steep_share.
 MIN_RISER_STEEP_SHARE = 0.5
 RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
+MAX_UNSEEN_FIRST_EDGES = 4  # see _fill_edges
 # Between levels the treads show, far fewer riser points need be steep (see _risers_stand).
 MIN_LEVEL_RISER_STEEP_SHARE = 0.25
 
@@ -223,7 +228,7 @@ class GeometricDetector:
                  camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
                  confidence_offset: float = 1.544, rise_std_scale: float = 1.8,
                  rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
-                 run_std_floor_m: float = 0.0055):
+                 run_std_floor_m: float = 0.0055, lidar_range_sigma_m: float = 0.02):
         self.grid_rows = grid_rows
         self.grid_cols = grid_cols
         self.smooth_px = smooth_px
@@ -266,6 +271,7 @@ class GeometricDetector:
         self.camera_height_range_m = tuple(camera_height_range_m)
         self.confidence_scale = confidence_scale
         self.confidence_offset = confidence_offset
+        self.lidar_range_sigma_m = lidar_range_sigma_m
 
     # ------------------------------------------------------------------ the pipeline
     def detect(self, frame: Frame) -> StairReport:
@@ -276,15 +282,23 @@ class GeometricDetector:
             return none_report(self.name, frame, reason, clock.finish(),
                                camera_height_m=camera_height)
 
-        image = frame_depth_image(frame)  # a camera-frame cloud becomes a range image
-        if image is None:
-            return none("fewer than 100 points in front of the camera")
-        depth, intrinsics = image
-        h, w = depth.shape
-        if h < 32 or w < 32:
-            return none(f"depth image {w}x{h} is too small (at least 32x32)")
-        rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
-        cam = grid_points(depth, intrinsics, rs, cs)
+        rings = None if frame.is_organized else ring_grid(frame.points_m)
+        if rings is not None:
+            rs, cs = grid_steps(rings.shape[:2], self.grid_rows, self.grid_cols)
+            cam = np.ascontiguousarray(rings[::rs, ::cs])
+            # sigma along the ray (m) at z-depths z (m): a LiDAR's is one figure.
+            range_sigma = functools.partial(np.full_like, fill_value=self.lidar_range_sigma_m)
+        else:
+            image = frame_depth_image(frame)  # any other cloud becomes a range image
+            if image is None:
+                return none("fewer than 100 points in front of the camera")
+            depth, intrinsics = image
+            h, w = depth.shape
+            if h < 32 or w < 32:
+                return none(f"depth image {w}x{h} is too small (at least 32x32)")
+            rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
+            cam = grid_points(depth, intrinsics, rs, cs)
+            range_sigma = functools.partial(stereo_depth_sigma_m, fx_px=intrinsics.fx)
         valid = np.isfinite(cam[..., 2])
         if valid.sum() < 0.05 * valid.size:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")
@@ -307,10 +321,10 @@ class GeometricDetector:
         diff = row_differences(pts, 1)
         d_xy = _norm_xy(diff)
         d_z = np.abs(diff[..., 2])
-        # Height noise of a row difference: the sensor's z-depth noise (D435 model),
-        # scaled by the ray's vertical share.
+        # Height noise of a row difference: the sensor's noise along the ray (the D435
+        # model's, or a LiDAR's), scaled by the ray's vertical share.
         with np.errstate(invalid="ignore", divide="ignore"):
-            sigma_z = stereo_depth_sigma_m(cam[..., 2], intrinsics.fx)
+            sigma_z = range_sigma(cam[..., 2])
             horizontal = _norm_xy(pts)
             sigma_per_range = sigma_z / np.sqrt(horizontal * horizontal + pts[..., 2] ** 2)
             sigma_h = sigma_per_range * np.abs(pts[..., 2])
@@ -346,7 +360,7 @@ class GeometricDetector:
                 model = self._flight(pts, diff, transitions, vertical, levels,
                                      level_of, chain, direction)
                 if model is not None and direction == "up" and not self._risers_stand(
-                        model, pts, steep, intrinsics.fx):
+                        model, pts, steep, range_sigma):
                     model = None
                 if model is not None and start != floor:
                     model["camera_height_m"] = -levels[start].height_m
@@ -385,7 +399,7 @@ class GeometricDetector:
         up_steps = [r.stairs.num_steps for r in plausible if r.label == "up"]
         if max(up_steps, default=0) < 2 and not any(
                 r.label == "down" and r.extra["hypothesis"] != "levels" for r in plausible):
-            risers = self._riser_flight(pts, steep, levels[floor], intrinsics.fx)
+            risers = self._riser_flight(pts, steep, levels[floor], range_sigma)
             if risers is not None:
                 outcomes.append(self._report(risers, camera_height, frame))
         lap("risers")
@@ -513,7 +527,7 @@ class GeometricDetector:
         return levels, level_of, tilt
 
     def _risers_stand(self, model: dict, pts: np.ndarray, steep: np.ndarray,
-                      fx: float) -> bool:
+                      range_sigma) -> bool:
         """Whether an ascending flight of levels has risers between them: of its points
         at each edge, in the core of the height band up to the next level, at least
         ``MIN_LEVEL_RISER_STEEP_SHARE`` are steep (:func:`_riser_steep_share`; a far ramp's
@@ -524,7 +538,7 @@ class GeometricDetector:
         edges: list[Edge] = model["edges"]
         if rise is None or len(edges) < 2:
             return True
-        tol = self._band_tolerance_m(edges[0].distance_m, fx)
+        tol = self._band_tolerance_m(edges[0].distance_m, range_sigma)
         share = _riser_steep_share(pts, steep, model["levels"][0].height_m, model["travel"],
                                    rise, np.array([e.distance_m for e in edges]), tol,
                                    self.min_edge_points)
@@ -649,6 +663,10 @@ class GeometricDetector:
             sel = (pairs[:, 2] == a) & later[pairs[:, 3]]
             rows, cols = pairs[sel, 0], pairs[sel, 1]
             if len(rows) < self.min_edge_points:
+                if not groups:
+                    # The first treads unseen (under a level LiDAR's lowest beam, behind
+                    # an obstacle): the edges start where the levels are seen meeting.
+                    continue
                 break
             xy = pts[rows, cols, :2].astype(float)
             step = np.abs(diff[rows, cols, :2]).astype(float)
@@ -1045,7 +1063,7 @@ class GeometricDetector:
         return {**first, "fallback": whole}
 
     def _riser_flight(self, pts: np.ndarray, steep: np.ndarray,
-                      floor: Level, fx: float) -> dict | None:
+                      floor: Level, range_sigma) -> dict | None:
         """Ascending stairs from their risers alone: far away or from a low camera, treads
         above eye height are unseen and those below are slivers, but riser k fills the
         height band [k R, (k + 1) R] above the floor at one distance, s_0 + k T. For each
@@ -1055,7 +1073,7 @@ class GeometricDetector:
         floor up, wins. Points pile up along the travel direction found by the Hough
         search over 8 cm height slices, refitted to the risers found; points in floor
         cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
-        ``fx``: the focal length (px), for the noise.
+        ``range_sigma``: the sensor's range noise (m) at a z-depth (m).
         The flight is then followed over ``pts`` (:meth:`_extend`). None without at
         least three risers."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
@@ -1073,7 +1091,8 @@ class GeometricDetector:
         if len(p) < 20 * self.min_edge_points:
             return None
         dz = p[:, 2] - floor.height_m
-        tol = self._band_tolerance_m(float(np.median(np.hypot(p[:, 0], p[:, 1]))), fx)
+        tol = self._band_tolerance_m(float(np.median(np.hypot(p[:, 0], p[:, 1]))),
+                                     range_sigma)
         q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
         groups = [q[slices == i] for i in np.unique(slices)]
         # Risers face the camera: within 50 deg of the bearing of the points (side walls
@@ -1159,10 +1178,10 @@ class GeometricDetector:
                                    "level_k": list(range(len(levels)))})
         return model if len(model["edges"]) >= 3 else None
 
-    def _band_tolerance_m(self, range_m: float, fx: float) -> float:
+    def _band_tolerance_m(self, range_m: float, range_sigma) -> float:
         """How far (m) points of one riser or line spread along the travel direction at
-        ``range_m``: the D435 noise there (focal length ``fx``, px), row-averaged."""
-        sigma = float(stereo_depth_sigma_m(range_m, fx))
+        ``range_m``: the sensor's noise there (``range_sigma``: m at a z-depth), row-averaged."""
+        sigma = float(range_sigma(np.float64(range_m)))
         return max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
 
     def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float):
@@ -2313,11 +2332,14 @@ def _first_edges(model: dict, n: int) -> dict:
 def _fill_edges(found: dict[int, Edge]) -> list[Edge]:
     """Edges 1..max(found) in order; one not found (its level or its points too thin to
     see) is placed by the least-squares line through the found distances, which needs
-    two found edges; the flight stops before two missing edges in a row."""
+    two found edges; the flight stops before two missing edges in a row, except that up
+    to ``MAX_UNSEEN_FIRST_EDGES`` first edges are placed where three or more are found
+    (a flight whose foot lies under a level LiDAR's lowest beam)."""
     numbers = sorted(found)
     # Up to the first gap of two or more edges: that far, the line is a guess.
+    lead = MAX_UNSEEN_FIRST_EDGES + 1 if len(numbers) >= 3 else 2
     for j, (a, b) in enumerate(itertools.pairwise([0, *numbers])):
-        if b - a > 2:
+        if b - a > (lead if j == 0 else 2):
             numbers = numbers[:j]
             break
     if not numbers:

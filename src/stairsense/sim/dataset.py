@@ -10,21 +10,27 @@ from pathlib import Path
 import cv2
 from tqdm import tqdm
 
-from stairsense.io import write_camera, write_color, write_depth_png
-from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, TRUTH_SUFFIX
+from stairsense.io import PointCloud, write_camera, write_color, write_depth_png, write_point_cloud
+from stairsense.io.dataset_files import DEPTH_SUFFIX, MANIFEST, SCAN_SUFFIX, TRUTH_SUFFIX
 from stairsense.sim.generate import PRESETS, SimFrame, check_preset, iter_frames, render_frame
 
 
 def write_sim_frame(out_dir: Path, stem: str, sim: SimFrame) -> None:
-    """``<stem>.depth.png``, ``.color.png``, ``.camera.json``, ``.truth.json``, ``.labels.png``."""
+    """``<stem>.depth.png``, ``.color.png``, ``.camera.json``, ``.truth.json``, ``.labels.png``;
+    for a LiDAR scan ``<stem>.pcd`` (its returns, camera frame, binary) and ``.truth.json``."""
     frame = sim.frame
-    write_depth_png(out_dir / f"{stem}{DEPTH_SUFFIX}", frame.depth_m, frame.intrinsics.depth_scale)
-    write_color(out_dir / f"{stem}.color.png", frame.color)
-    write_camera(out_dir / f"{stem}.camera.json", frame.intrinsics)
-    # OpenCV's default PNG settings: faster and smaller than compression level 1 here.
-    cv2.imwrite(str(out_dir / f"{stem}.labels.png"), sim.labels)
+    if frame.is_organized:
+        data = f"{stem}{DEPTH_SUFFIX}"
+        write_depth_png(out_dir / data, frame.depth_m, frame.intrinsics.depth_scale)
+        write_color(out_dir / f"{stem}.color.png", frame.color)
+        write_camera(out_dir / f"{stem}.camera.json", frame.intrinsics)
+        # OpenCV's default PNG settings: faster and smaller than compression level 1 here.
+        cv2.imwrite(str(out_dir / f"{stem}.labels.png"), sim.labels)
+    else:
+        data = f"{stem}{SCAN_SUFFIX}"
+        write_point_cloud(out_dir / data, PointCloud(frame.points_m))
     truth = sim.truth.to_dict()
-    truth["source"] = f"{stem}{DEPTH_SUFFIX}"
+    truth["source"] = data
     (out_dir / f"{stem}{TRUTH_SUFFIX}").write_text(json.dumps(truth, indent=1) + "\n")
 
 
@@ -47,7 +53,7 @@ def _written_frames(out: Path, n: int, seed: int, preset: str, camera, sensor, j
     Independent frames spread over ``jobs`` processes (a frame depends on its seed and
     index alone, so the files do not depend on ``jobs``); a walk is one sequence and is
     rendered in this process."""
-    check_preset(preset, camera)
+    check_preset(preset, camera, sensor)
     if jobs == 1 or PRESETS[preset].sequence:
         for sim in iter_frames(seed, n, preset, camera=camera, sensor=sensor):
             yield _written(out, sim)

@@ -14,6 +14,7 @@ import numpy as np
 
 from stairsense.geometry import rotation_from_pitch_roll
 from stairsense.sim import scenes
+from stairsense.sim.lidar import LIDARS, lidar_pose, scan_frame
 from stairsense.sim.render import CameraPose, Lighting, Renderer
 from stairsense.sim.scenes import Scene
 from stairsense.sim.sensor import D435Sensor, IdealSensor
@@ -235,10 +236,27 @@ def make_sensor(name: str, serial: int):
 
 def render_frame(seed: int, index: int, preset: str = "mixed", camera: str | None = None,
                  sensor: str = "d435", family: str | None = None) -> SimFrame:
-    """One independent frame of a single-frame preset; deterministic for (seed, index)."""
+    """One independent frame of a single-frame preset; deterministic for (seed, index). A
+    LiDAR ``sensor`` (:data:`~stairsense.sim.lidar.LIDARS`) scans the scene from the
+    camera's place, level (:func:`~stairsense.sim.lidar.scan_frame`): an unorganized
+    frame, with no camera."""
     p = PRESETS[preset]
     rng = np.random.default_rng([seed, index])
     fam = family or _choice(rng, p.families)
+    scene, renderer, pose = _scene_and_pose(rng, fam, p)
+    source = f"{preset}_{index:05d}"
+    if sensor in LIDARS:
+        return SimFrame(*scan_frame(scene, renderer, lidar_pose(rng, pose), LIDARS[sensor],
+                                    rng, source, index))
+    intrinsics = unit_intrinsics(rng, camera or _choice(rng, p.cameras))
+    gravity_sigma = IMU_TILT_SIGMA_DEG if rng.random() < p.gravity_prob else None
+    sensor_model = make_sensor(sensor, serial=int(rng.integers(1 << 30)))
+    return _render_frame(scene, renderer, pose, intrinsics, sensor_model, rng,
+                         gravity_sigma, source, index, 0.0)
+
+
+def _scene_and_pose(rng: np.random.Generator, fam: str, p: Preset):
+    """A scene of family ``fam``, its renderer and a camera pose not inside it."""
     for _ in range(100):
         scene = sample_scene(rng, fam, p)
         pose = sample_pose(rng, scene)
@@ -249,11 +267,7 @@ def render_frame(seed: int, index: int, preset: str = "mixed", camera: str | Non
             break
     else:
         raise RuntimeError(f"family {fam!r}: every scene drawn covers the camera's spot")
-    intrinsics = unit_intrinsics(rng, camera or _choice(rng, p.cameras))
-    gravity_sigma = IMU_TILT_SIGMA_DEG if rng.random() < p.gravity_prob else None
-    sensor_model = make_sensor(sensor, serial=int(rng.integers(1 << 30)))
-    return _render_frame(scene, renderer, pose, intrinsics, sensor_model, rng,
-                         gravity_sigma, f"{preset}_{index:05d}", index, 0.0)
+    return scene, renderer, pose
 
 
 def walk_path(scene: Scene, t_s: np.ndarray, rng: np.random.Generator,
@@ -307,18 +321,25 @@ def render_sequence(seed: int, n: int, preset: str = "walk-up", sensor: str = "d
                             WALK_IMU_TILT_SIGMA_DEG, f"{preset}_{k:05d}", k, k / fps)
 
 
-def check_preset(preset: str, camera: str | None = None) -> None:
-    """ValueError unless ``preset`` and ``camera`` (None: the preset's mix) are known."""
+def check_preset(preset: str, camera: str | None = None, sensor: str = "d435") -> None:
+    """ValueError unless ``preset``, ``camera`` (None: the preset's mix) and ``sensor`` are
+    known and go together (a LiDAR scans single frames and has no camera)."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; choose from {', '.join(PRESETS)}")
     if camera is not None and camera not in CAMERA_PRESETS:
         raise ValueError(f"unknown camera {camera!r}; choose from {', '.join(CAMERA_PRESETS)}")
+    if sensor not in SENSORS and sensor not in LIDARS:
+        raise ValueError(f"unknown sensor {sensor!r}; choose from "
+                         f"{', '.join([*SENSORS, *LIDARS])}")
+    if sensor in LIDARS and (camera is not None or PRESETS[preset].sequence):
+        raise ValueError(f"the LiDAR {sensor} scans single frames, with no camera: "
+                         f"no walk preset, no --camera")
 
 
 def iter_frames(seed: int, n: int, preset: str = "mixed", camera: str | None = None,
                 sensor: str = "d435"):
     """Yield the ``n`` SimFrames of a preset: independent frames, or one sequence."""
-    check_preset(preset, camera)
+    check_preset(preset, camera, sensor)
     if PRESETS[preset].sequence:
         yield from render_sequence(seed, n, preset, sensor=sensor, camera=camera)
     else:

@@ -122,6 +122,16 @@ class Renderer:
         t = self._scene.cast_rays(self._o3d.core.Tensor(ray), nthreads=1)["t_hit"].numpy()[0]
         return float(z_from - t) if np.isfinite(t) else float("nan")
 
+    def cast_rays(self, origin, directions) -> tuple[np.ndarray, np.ndarray]:
+        """First hits of rays from ``origin`` (3,) along the unit ``directions`` (N, 3),
+        world frame: (N,) distances (inf: no hit) and (N, 3) unit normals of the triangles
+        hit (zero where nothing was)."""
+        rays = np.empty((len(directions), 6), np.float32)
+        rays[:, :3] = origin
+        rays[:, 3:] = directions
+        t_hit, prim = self._first_hits(rays)
+        return t_hit, self._hit_normals[prim]
+
     def render(self, pose: CameraPose, intrinsics: CameraIntrinsics, lighting: Lighting,
                rng: np.random.Generator) -> RenderResult:
         h, w = intrinsics.height, intrinsics.width
@@ -160,6 +170,11 @@ class Renderer:
         in :func:`~stairsense.sim._kernels.world_rays`."""
         rays = np.empty((len(pixels), 6), np.float32)
         world_rays(rotation, origin, x, y, pixels, rays)
+        return self._first_hits(rays)
+
+    def _first_hits(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Open3D's cast of the (N, 6) float32 rays (origin, direction): hit distances in
+        units of the direction's length (inf: miss) and triangle ids (T: miss)."""
         hits = self._scene.cast_rays(self._o3d.core.Tensor.from_numpy(rays),
                                      nthreads=self._threads)
         t_hit = hits["t_hit"].numpy()
