@@ -157,3 +157,75 @@ def test_bag_problems_are_one_line_errors(tmp_path, frames, capsys):
     assert main(["run", str(broken), "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert "broken.mcap" in err and len(err.strip().splitlines()) == 1
+
+
+def cloud_message(points: np.ndarray, k: int, frame_id: str, dtype: str = "<f4",
+                  pad: int = 4):
+    """A PointCloud2 of ``points`` (N, 3), unorganized, fields x y z of ``dtype`` plus
+    ``pad`` bytes of another field (an intensity) per point."""
+    n, size = len(points), np.dtype(dtype).itemsize
+    step = 3 * size + pad
+    raw = np.zeros((n, step), np.uint8)
+    raw[:, : 3 * size] = points.astype(dtype).view(np.uint8).reshape(n, 3 * size)
+    field = T["sensor_msgs/msg/PointField"]
+    datatype = 7 if size == 4 else 8
+    fields = [field(name=a, offset=i * size, datatype=datatype, count=1)
+              for i, a in enumerate("xyz")] + [field(name="intensity", offset=3 * size,
+                                                     datatype=7, count=1)]
+    head = header(k)
+    head.frame_id = frame_id
+    return T["sensor_msgs/msg/PointCloud2"](header=head, height=1, width=n, fields=fields,
+                                            is_bigendian=False, point_step=step,
+                                            row_step=n * step, data=raw.reshape(-1),
+                                            is_dense=True)
+
+
+@pytest.mark.parametrize("frame_id, dtype", [("os_sensor", "<f4"),
+                                             ("camera_depth_optical_frame", "<f8")])
+def test_lidar_bag_gives_the_scans_in_the_camera_frame(tmp_path, frame_id, dtype, capsys):
+    from stairsense.geometry.frames import LIDAR_FROM_CAMERA
+    from stairsense.sim.generate import render_frame
+
+    scans = [render_frame(2026, i, "mixed", sensor="os1-128").frame for i in (0, 2)]
+    optical = frame_id.endswith("_optical_frame")
+    gravity_body = np.array([0.02, -0.01, -1.0]) / np.linalg.norm([0.02, -0.01, -1.0])
+    bag = tmp_path / "lidar"
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        c_cloud = writer.add_connection("/ouster/points", "sensor_msgs/msg/PointCloud2",
+                                        typestore=TYPESTORE)
+        c_imu = writer.add_connection(IMU, "sensor_msgs/msg/Imu", typestore=TYPESTORE)
+        for k, scan in enumerate(scans):
+            points = scan.points_m if optical else scan.points_m @ LIDAR_FROM_CAMERA.T
+            imu = imu_message(gravity_body, k)
+            imu.header.frame_id = frame_id if k == 1 else "os_imu"  # only the second shares axes
+            writer.write(c_imu, 10 * k, TYPESTORE.serialize_cdr(imu, "sensor_msgs/msg/Imu"))
+            writer.write(c_cloud, 10 * k + 1, TYPESTORE.serialize_cdr(
+                cloud_message(points, k, frame_id, dtype), "sensor_msgs/msg/PointCloud2"))
+    source = Ros2BagSource(bag)
+    assert (source.cloud_topic, source.depth_topic, source.frames_total) == (
+        "/ouster/points", None, 2)
+    read = list(source)
+    for scan, got in zip(scans, read):
+        assert not got.is_organized
+        np.testing.assert_allclose(got.points_m, scan.points_m, atol=1e-5)
+    assert read[0].gravity is None  # the IMU of another frame
+    expected = gravity_body if optical else gravity_body @ LIDAR_FROM_CAMERA
+    np.testing.assert_allclose(read[1].gravity, expected, atol=1e-9)
+    assert main(["run", str(bag), "--no-progress"]) == 0
+    reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["label"] for r in reports] == ["up", "none"]
+
+
+def test_point_cloud_without_xyz_floats_or_short_of_data_is_one_line_error():
+    from stairsense.io.ros2bag import cloud_points
+
+    msg = cloud_message(np.ones((5, 3)), 0, "os_sensor")
+    msg.fields[2].name = "range"
+    with pytest.raises(InputError, match="no float32 / float64 x, y, z fields "
+                                         r"\(fields: x, y, range, intensity\)"):
+        cloud_points(msg, "bag")
+    short = cloud_message(np.ones((5, 3)), 0, "os_sensor")
+    short.data = short.data[:-1]
+    with pytest.raises(InputError, match=r"point cloud 5x1 \(point step 16, row step 80\) "
+                                         "holds 79 bytes"):
+        cloud_points(short, "bag")

@@ -4,8 +4,9 @@ order, on stdout (or ``--out DIR``/reports.jsonl); progress and a summary on std
 SOURCE is ``realsense[:SERIAL]`` (a live camera: depth, colour aligned to depth and the
 accelerometer; ``--rs-mode``, ``--rs-filters``, ``--no-color``), a RealSense recording
 (``.bag``, ``.db3``, played back by librealsense as fast as it is read), a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
-file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``; topics found by type or given
-with ``--depth-topic``, ``--info-topic``, ``--imu-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
+file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``, or a LiDAR's ``PointCloud2``;
+topics found by type or given with ``--depth-topic``, ``--info-topic``, ``--imu-topic``,
+``--cloud-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
 ``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
 (``.txt`` / ``.list``: ``depth_path [camera_path]`` a line), one frame file, or
 ``sim:PRESET`` (``--n`` frames rendered by the simulator; ``sim:walk-up`` and
@@ -81,9 +82,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "temporal, hole-filling (default none)")
     parser.add_argument("--no-color", action="store_true",
                         help="live RealSense: no colour stream")
-    for name in ("depth", "info", "imu", "color"):
+    for name in ("depth", "info", "imu", "color", "cloud"):
         kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu",
-                "color": "the colour Image"}[name]
+                "color": "the colour Image", "cloud": "the PointCloud2 (in place of depth "
+                "images)"}[name]
         parser.add_argument(f"--{name}-topic", metavar="TOPIC",
                             help=f"ROS 2 bag: {kind} topic (default: found by type)")
     parser.add_argument("--no-progress", action="store_true",
@@ -106,7 +108,8 @@ def realsense_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     detector = build_detectors([args.method], args.model)[args.method]
-    topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in ("depth", "info", "imu", "color")
+    topics = {f"{k}_topic": getattr(args, f"{k}_topic")
+              for k in ("depth", "info", "imu", "color", "cloud")
               if getattr(args, f"{k}_topic") is not None}
     source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
                          topics=topics, realsense=realsense_options(args),

@@ -12,6 +12,15 @@ registered colour (e.g. realsense-ros with ``align_depth``). Topics not given ar
 type (an Image topic of a depth encoding, preferring names with "depth"; the CameraInfo
 topic of the same namespace; any Imu, preferring "accel"; a colour Image, preferring
 "color").
+
+A bag without a depth Image topic (or with ``cloud_topic`` given) gives the point clouds
+of a ``sensor_msgs/msg/PointCloud2`` topic instead (a LiDAR's, preferring names with
+"points"): unorganized frames of their finite ``x y z`` points (float32 or float64
+fields). Their axes follow ROS REP 103 by ``header.frame_id``: a frame named
+``*_optical_frame`` is a camera's (x right, y down, z forward, as SPEC), any other a
+body's (x forward, y left, z up, as LiDAR drivers publish), turned to the camera frame.
+Gravity comes from the latest Imu whose ``frame_id`` is the cloud's (the same axes; a
+LiDAR's IMU in its own frame is not, and without one the detector finds the floor itself).
 """
 
 from __future__ import annotations
@@ -24,9 +33,13 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
+from stairsense.geometry.frames import LIDAR_FROM_CAMERA
 from stairsense.types import CameraIntrinsics, Frame
 
 IMAGE, CAMERA_INFO, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/Imu"
+CLOUD = "sensor_msgs/msg/PointCloud2"
+CLOUD_FIELD_TYPES = {7: "f4", 8: "f8"}  # PointField FLOAT32, FLOAT64
+OPTICAL_FRAME_SUFFIX = "_optical_frame"  # ROS REP 103: camera axes; other frames body axes
 DEPTH_ENCODINGS = {"16UC1": (np.uint16, 0.001), "mono16": (np.uint16, 0.001),
                    "32FC1": (np.float32, 1.0)}
 COLOR_ENCODINGS = ("rgb8", "bgr8")
@@ -60,6 +73,31 @@ def depth_image(msg, where: str) -> tuple[np.ndarray, float]:
     return np.ascontiguousarray(rows).view(dtype).astype(dtype.newbyteorder("=")), scale
 
 
+def cloud_points(msg, where: str) -> np.ndarray:
+    """(N, 3) float32 finite points of a ``PointCloud2`` in its own axes (the origin, as some
+    drivers write for no return, left out); InputError without float x, y, z fields or for
+    a data size that does not match."""
+    fields = {f.name: f for f in msg.fields}
+    if any(name not in fields or fields[name].datatype not in CLOUD_FIELD_TYPES
+           for name in "xyz"):
+        raise InputError("point cloud has no float32 / float64 x, y, z fields (fields: "
+                         f"{', '.join(fields) or 'none'})", where)
+    order = ">" if msg.is_bigendian else "<"
+    h, w = int(msg.height), int(msg.width)
+    step, row_step = int(msg.point_step), int(msg.row_step)
+    data = np.asarray(msg.data, dtype=np.uint8)
+    if step <= 0 or row_step < w * step or data.size < h * row_step:
+        raise InputError(f"point cloud {w}x{h} (point step {step}, row step {row_step}) "
+                         f"holds {data.size} bytes", where)
+    dtype = np.dtype({"names": list("xyz"),
+                      "formats": [order + CLOUD_FIELD_TYPES[fields[n].datatype] for n in "xyz"],
+                      "offsets": [int(fields[n].offset) for n in "xyz"], "itemsize": step})
+    rows = np.ascontiguousarray(data[: h * row_step].reshape(h, row_step)[:, : w * step])
+    records = rows.view(dtype).reshape(-1)
+    points = np.stack([records[n].astype(np.float32) for n in "xyz"], axis=1)
+    return points[np.isfinite(points).all(axis=1) & (points != 0).any(axis=1)]
+
+
 def color_image(msg, depth_msg) -> np.ndarray | None:
     """(H, W, 3) uint8 RGB of a colour ``Image`` (rgb8 / bgr8) registered to the depth image
     ``depth_msg`` (same size), else None: colour of another size is not registered."""
@@ -78,7 +116,8 @@ class Ros2BagSource:
     """The depth frames of a ROS 2 bag (see the module docstring), in time order."""
 
     def __init__(self, path, depth_topic: str | None = None, info_topic: str | None = None,
-                 imu_topic: str | None = None, color_topic: str | None = None):
+                 imu_topic: str | None = None, color_topic: str | None = None,
+                 cloud_topic: str | None = None):
         self.path = Path(path)
         self._any_reader = require("rosbags.highlevel", "ROS 2 bags", "ros").AnyReader
         typesys = require("rosbags.typesys", "ROS 2 bags", "ros")
@@ -86,6 +125,14 @@ class Ros2BagSource:
         with self._open() as reader:
             topics = {c.topic: c.msgtype for c in reader.connections if c.msgcount > 0}
             encodings = self._image_encodings(reader, topics)
+            clouds = [t for t, m in topics.items() if m == CLOUD]
+            self.cloud_topic = cloud_topic or (
+                min(clouds, key=lambda t: ("points" not in t.lower(), t))
+                if clouds and depth_topic is None
+                and not any(e in DEPTH_ENCODINGS for e in encodings.values()) else None)
+            if self.cloud_topic is not None:
+                self._init_clouds(reader, topics, imu_topic)
+                return
             self.depth_topic = depth_topic or self._find_depth(encodings)
             self.color_topic = color_topic or min(
                 (t for t, e in encodings.items()
@@ -103,6 +150,19 @@ class Ros2BagSource:
             self.frames_total = sum(c.msgcount for c in reader.connections
                                     if c.topic == self.depth_topic)
         self.name = f"ROS 2 bag {self.path} ({self.depth_topic})"
+
+    def _init_clouds(self, reader, topics: dict[str, str], imu_topic: str | None) -> None:
+        """The point cloud mode's topics: ``cloud_topic`` and an Imu."""
+        self.depth_topic = self.info_topic = self.color_topic = None
+        self.imu_topic = imu_topic or self._find(topics, IMU, None, required=False)
+        for topic, msgtype in ((self.cloud_topic, CLOUD), (self.imu_topic, IMU)):
+            if topic is not None and topics.get(topic) != msgtype:
+                found = topics.get(topic)
+                raise InputError(f"topic {topic} is {'missing' if found is None else found}, "
+                                 f"expected {msgtype}", self.path)
+        self.frames_total = sum(c.msgcount for c in reader.connections
+                                if c.topic == self.cloud_topic)
+        self.name = f"ROS 2 bag {self.path} ({self.cloud_topic})"
 
     @contextmanager
     def _open(self):
@@ -134,7 +194,8 @@ class Ros2BagSource:
         depth = [t for t, e in encodings.items() if e in DEPTH_ENCODINGS]
         if not depth:
             raise InputError(f"no {IMAGE} topic with a depth encoding "
-                             f"({', '.join(DEPTH_ENCODINGS)}); give --depth-topic", self.path)
+                             f"({', '.join(DEPTH_ENCODINGS)}) and no {CLOUD} topic; give "
+                             "--depth-topic", self.path)
         return min(depth, key=lambda t: ("depth" not in t.lower(), t))
 
     def _find(self, topics: dict[str, str], msgtype: str, namespace: str | None,
@@ -148,8 +209,10 @@ class Ros2BagSource:
         return found[0] if found else None
 
     def __iter__(self) -> Iterator[Frame]:
-        topics = {self.depth_topic, self.info_topic, self.imu_topic, self.color_topic} - {None}
+        topics = {self.depth_topic, self.info_topic, self.imu_topic, self.color_topic,
+                  self.cloud_topic} - {None}
         camera, gravity, color, index = None, None, None, 0
+        imu_frame = None
         with self._open() as reader:
             connections = [c for c in reader.connections if c.topic in topics]
             try:
@@ -160,8 +223,13 @@ class Ros2BagSource:
                     elif connection.topic == self.imu_topic:
                         a = msg.linear_acceleration
                         gravity = -np.array([a.x, a.y, a.z], dtype=float)
+                        imu_frame = msg.header.frame_id
                     elif connection.topic == self.color_topic:
                         color = msg
+                    elif connection.topic == self.cloud_topic:
+                        yield self._cloud_frame(
+                            msg, gravity if imu_frame == msg.header.frame_id else None, index)
+                        index += 1
                     else:
                         yield self._frame(msg, camera, gravity, color, index)
                         index += 1
@@ -170,6 +238,20 @@ class Ros2BagSource:
             except Exception as err:  # noqa: BLE001 - any decoding error of a broken bag
                 raise InputError(f"broken message after frame {index} "
                                  f"({type(err).__name__}: {err})", self.path) from None
+
+    def _cloud_frame(self, msg, gravity, index: int) -> Frame:
+        where = f"{self.path} ({self.cloud_topic}, frame {index})"
+        points = cloud_points(msg, where)
+        if not msg.header.frame_id.endswith(OPTICAL_FRAME_SUFFIX):
+            # Body axes (x forward, y left, z up) to the camera's; row vectors.
+            points = points @ LIDAR_FROM_CAMERA.astype(np.float32)
+            gravity = None if gravity is None else gravity @ LIDAR_FROM_CAMERA
+        if not len(points):
+            raise InputError("point cloud has no valid points", where)
+        stamp = msg.header.stamp
+        return Frame(points_m=points, gravity=gravity,
+                     timestamp_s=stamp.sec + stamp.nanosec * 1e-9,
+                     source=f"{self.path.name}:{self.cloud_topic}", index=index)
 
     def _frame(self, msg, info, gravity, color_msg, index: int) -> Frame:
         where = f"{self.path} ({self.depth_topic}, frame {index})"
