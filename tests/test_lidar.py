@@ -20,26 +20,35 @@ from stairsense.types import CameraIntrinsics
 
 
 def analytic_scan(rings=32, columns=720, elevation=(-15.0, 15.0), height_m=0.8,
-                  wall_m=6.0) -> np.ndarray:
+                  wall_m=6.0, beam_origin_m=0.0, door_m=None) -> np.ndarray:
     """(rings, columns, 3) LiDAR-frame points of a level scanner ``height_m`` above a floor
-    with a wall ``wall_m`` ahead (x) and none elsewhere; NaN where a beam hits nothing."""
+    with a wall ``wall_m`` ahead (x) and none elsewhere (with ``door_m``, a panel that far
+    ahead in front of it, 20 deg to either side), its beams leaving from a circle of radius
+    ``beam_origin_m`` at their azimuths; NaN where a beam hits nothing."""
     e = np.radians(np.linspace(elevation[1], elevation[0], rings))[:, None]
     a = np.pi - 2 * np.pi * np.arange(columns)[None, :] / columns
     d = np.stack(np.broadcast_arrays(np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)),
                  axis=-1)
+    origin = beam_origin_m * np.stack(np.broadcast_arrays(np.cos(a), np.sin(a), 0 * a), axis=-1)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_floor = np.where(d[..., 2] < 0, -height_m / d[..., 2], np.inf)
-        t_wall = np.where(d[..., 0] > 0, wall_m / d[..., 0], np.inf)
+        ahead = np.where((np.abs(a) < np.radians(20.0)) & (door_m is not None),
+                         door_m or wall_m, wall_m)
+        t_wall = np.where(d[..., 0] > 0, (ahead - origin[..., 0]) / d[..., 0], np.inf)
     t = np.minimum(t_floor, t_wall)
-    return np.where(np.isfinite(t)[..., None], d * t[..., None], np.nan)
+    return np.where(np.isfinite(t)[..., None], origin + d * t[..., None], np.nan)
 
 
 def to_camera(points_lidar: np.ndarray) -> np.ndarray:
     return points_lidar @ LIDAR_FROM_CAMERA  # row vectors: the transpose's inverse
 
 
-def test_ring_grid_recovers_the_rings_and_firings_of_a_shuffled_scan():
-    scan = analytic_scan()
+# Beams from the sensor's origin, and from a circle 15.8 mm out (Ouster's OS1): seen from
+# the origin, a ring's elevations on a panel 1.2 m away and on the wall 8 m away then differ
+# by up to 0.17 deg (the rings are 0.24 deg apart), splitting rings unless corrected.
+@pytest.mark.parametrize("beam_origin_m", [0.0, 0.0158])
+def test_ring_grid_recovers_the_rings_and_firings_of_a_shuffled_scan(beam_origin_m):
+    scan = analytic_scan(rings=128, wall_m=8.0, door_m=1.2, beam_origin_m=beam_origin_m)
     cloud = to_camera(scan.reshape(-1, 3))
     cloud = cloud[np.isfinite(cloud).all(axis=1)]
     rng = np.random.default_rng(0)
@@ -48,15 +57,16 @@ def test_ring_grid_recovers_the_rings_and_firings_of_a_shuffled_scan():
     duplicate = shuffled[0] * 1.5
     grid = ring_grid(np.vstack([shuffled, duplicate]))
     assert grid is not None
-    # 32 rings; a column per firing 0.5 deg apart, within 60 deg either side.
+    # 128 rings; a column per firing 0.5 deg apart, within 60 deg either side.
     azimuths = np.degrees(np.arctan2(cloud[:, 0], cloud[:, 2]))
     forward = np.abs(azimuths) <= 60.0
-    assert grid.shape == (32, len(np.unique(np.round(azimuths[forward], 3))), 3)
+    assert grid.shape == (128, len(np.unique(np.round(azimuths[forward], 3))), 3)
     assert 239 <= grid.shape[1] <= 241
     valid = np.isfinite(grid[..., 0])
-    elevation = np.degrees(np.arctan2(-grid[..., 1], np.hypot(grid[..., 0], grid[..., 2])))
-    expected = np.linspace(15.0, -15.0, 32)
-    for row in range(32):
+    elevation = np.degrees(np.arctan2(-grid[..., 1],
+                                      np.hypot(grid[..., 0], grid[..., 2]) - beam_origin_m))
+    expected = np.linspace(15.0, -15.0, 128)
+    for row in range(128):
         assert np.allclose(elevation[row][valid[row]], expected[row], atol=1e-3)
     azimuth = np.degrees(np.arctan2(grid[..., 0], grid[..., 2]))
     assert np.all(np.diff(np.nanmedian(np.where(valid, azimuth, np.nan), axis=0)) > 0)

@@ -15,6 +15,9 @@ from stairsense.types import CameraIntrinsics, Frame
 
 RING_GAP_DEG = 0.05  # elevations this far apart are two LiDAR rings, not one
 MIN_RINGS, MAX_RINGS = 16, 512
+MAX_RING_SPREAD = 0.25  # a ring's median spread of elevations, over the rings' spacing
+EXACT_RING_SPREAD = 0.002  # below this, beams from the sensor's origin (no circle searched)
+MAX_BEAM_ORIGIN_M = 0.04  # the widest circle of beam origins searched (ring_grid)
 
 
 def grid_steps(shape: tuple[int, int], rows: int = 240, cols: int = 212) -> tuple[int, int]:
@@ -121,6 +124,26 @@ def range_image(points_m: np.ndarray, max_pixels: int = 640 * 480
     return depth, intrinsics
 
 
+def _rings(elevation_deg: np.ndarray) -> tuple[np.ndarray, int, float] | None:
+    """Ring index of each of the (N,) elevations (0: the highest ring), the number of rings
+    and their median spread over their median spacing; None without 16-512 rings, each a
+    run of elevations with no gap of ``RING_GAP_DEG`` inside."""
+    order = np.argsort(elevation_deg)
+    e = elevation_deg[order]
+    starts = np.flatnonzero(np.diff(e) > RING_GAP_DEG) + 1
+    n_rings = len(starts) + 1
+    if not MIN_RINGS <= n_rings <= MAX_RINGS:
+        return None
+    bounds = np.concatenate([[0], starts, [len(e)]])
+    spread = np.maximum.reduceat(e, bounds[:-1]) - np.minimum.reduceat(e, bounds[:-1])
+    centres = np.add.reduceat(e, bounds[:-1]) / np.diff(bounds)
+    ring_sorted = np.zeros(len(e), dtype=np.intp)
+    ring_sorted[starts] = 1
+    ring = np.empty(len(e), dtype=np.intp)
+    ring[order] = n_rings - 1 - np.cumsum(ring_sorted)
+    return ring, n_rings, float(np.median(spread) / np.median(np.diff(centres)))
+
+
 def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray | None:
     """The image grid of a spinning LiDAR's cloud: (rings, columns, 3) float32 camera-frame
     points, row 0 the highest ring, columns by azimuth from the left, NaN where a firing
@@ -129,36 +152,36 @@ def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray
     ``points_m`` (N, 3): camera-frame points, unorganized (a driver's dense cloud) or not.
     A LiDAR's beams fire at fixed elevations: its points fall into a few dozen to a few
     hundred rings of one elevation each, well apart (at least 0.1 deg); the columns are
-    the firings' common azimuth step. None where the points show no such rings (a depth
+    the firings' common azimuth step. Where the beams leave from a circle around the
+    sensor's axis (Ouster's beam origins, 16-28 mm out), a ring's elevations seen from the
+    origin spread with range; that radius (up to ``MAX_BEAM_ORIGIN_M``) is found as the
+    one that makes the rings thinnest. None where the points show no such rings (a depth
     camera's cloud, whose elevations run continuously; a LiDAR cloud turned out of its
     own frame, whose rings tilt). The nearest point takes a shared cell."""
     p = np.asarray(points_m, dtype=np.float64)
     p = p[np.isfinite(p).all(axis=1)]
     horizontal = np.hypot(p[:, 0], p[:, 2])
     azimuth = np.degrees(np.arctan2(p[:, 0], p[:, 2]))
-    keep = (np.abs(azimuth) <= max_azimuth_deg) & (horizontal > 0.05)
+    keep = (np.abs(azimuth) <= max_azimuth_deg) & (horizontal > MAX_BEAM_ORIGIN_M + 0.05)
     p, horizontal, azimuth = p[keep], horizontal[keep], azimuth[keep]
     if len(p) < 1000:
         return None
-    elevation = np.degrees(np.arctan2(-p[:, 1], horizontal))
-    order = np.argsort(elevation)
-    e = elevation[order]
-    # Rings: runs of elevations with no gap of RING_GAP_DEG inside.
-    starts = np.flatnonzero(np.diff(e) > RING_GAP_DEG) + 1
-    ring_sorted = np.zeros(len(e), dtype=np.intp)
-    ring_sorted[starts] = 1
-    ring_sorted = np.cumsum(ring_sorted)
-    n_rings = int(ring_sorted[-1]) + 1
-    if not MIN_RINGS <= n_rings <= MAX_RINGS:
+
+    def elevation(radius_m: float) -> np.ndarray:
+        return np.degrees(np.arctan2(-p[:, 1], horizontal - radius_m))
+
+    found = _rings(elevation(0.0))
+    if found is None or found[2] > EXACT_RING_SPREAD:
+        # Beams from a circle: its radius 2 mm apart, on 5000 points (one sort each).
+        sub = slice(None, None, max(1, len(p) // 5000))
+        radii = np.arange(0.0, MAX_BEAM_ORIGIN_M + 1e-9, 0.002)
+        spreads = [rings[2] if (rings := _rings(elevation(r)[sub])) is not None else np.inf
+                   for r in radii]
+        if np.argmin(spreads) > 0:
+            found = _rings(elevation(float(radii[int(np.argmin(spreads))])))
+    if found is None or found[2] > MAX_RING_SPREAD:
         return None
-    bounds = np.concatenate([[0], starts, [len(e)]])
-    spread = np.maximum.reduceat(e, bounds[:-1]) - np.minimum.reduceat(e, bounds[:-1])
-    centres = np.add.reduceat(e, bounds[:-1]) / np.diff(bounds)
-    # Each ring a thin line of elevations, far narrower than the spacing between rings.
-    if np.median(spread) > 0.25 * float(np.median(np.diff(centres))):
-        return None
-    ring = np.empty(len(e), dtype=np.intp)
-    ring[order] = n_rings - 1 - ring_sorted  # row 0: the highest ring
+    ring, n_rings, _ = found
     # The azimuth step: the median gap between neighbours along a ring (one sort of ring
     # and azimuth in one key: azimuths lie within +-180 deg).
     along = np.sort(ring * 360.0 + azimuth)

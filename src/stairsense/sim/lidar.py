@@ -32,15 +32,18 @@ MIN_RETURN_COS = 0.05      # no return from surfaces hit at more than ~87 deg in
 @dataclass(frozen=True)
 class LidarModel:
     """A spinning LiDAR: ``rings`` beams spread evenly over ``elevation_deg`` (lowest,
-    highest), ``columns`` firings per revolution, Gaussian range noise ``range_sigma_m``
-    (one sigma), returns from ``min_range_m`` to ``max_range_m``, a share ``dropout`` of
-    them lost at random."""
+    highest), leaving from a circle of radius ``beam_origin_m`` about the spin axis, each
+    at its firing's azimuth (as Ouster's beams do: the driver's points are measured from
+    the sensor's origin), ``columns`` firings per revolution, Gaussian range noise
+    ``range_sigma_m`` (one sigma), returns from ``min_range_m`` to ``max_range_m``, a share
+    ``dropout`` of them lost at random."""
 
     name: str
     rings: int
     elevation_deg: tuple[float, float]
     columns: int
     range_sigma_m: float
+    beam_origin_m: float = 0.0
     min_range_m: float = 0.3
     max_range_m: float = 50.0
     dropout: float = 0.01
@@ -55,6 +58,13 @@ class LidarModel:
         ce, se = np.cos(elevation)[:, None], np.sin(elevation)[:, None]
         return np.stack(np.broadcast_arrays(ce * np.cos(azimuth), ce * np.sin(azimuth), se),
                         axis=-1)
+
+    def beam_origins(self) -> np.ndarray:
+        """(rings, columns, 3) LiDAR-frame points the beams leave from (see the class)."""
+        azimuth = np.pi - 2.0 * np.pi * np.arange(self.columns) / self.columns
+        origin = self.beam_origin_m * np.stack([np.cos(azimuth), np.sin(azimuth),
+                                                np.zeros(self.columns)], axis=-1)
+        return np.broadcast_to(origin, (self.rings, self.columns, 3))
 
     def truth_intrinsics(self) -> CameraIntrinsics:
         """The virtual pinhole camera whose view decides what a scan's truth counts as
@@ -77,12 +87,13 @@ class LidarModel:
         return (elevation >= self.elevation_deg[0]) & (elevation <= self.elevation_deg[1])
 
 
-# Ouster's 128-beam models (datasheet precision about 1-3 cm; 1 cm is the OS1's at short
-# range): the OS1 for robots that look ahead, the OS0's 90 deg for ones that look down.
+# Ouster's models (datasheet precision about 1-3 cm; beam origins 15.8 mm out on the OS1,
+# 27.7 mm on the OS0, its calibration's lidar_origin_to_beam_origin_mm): the OS1 for robots
+# that look ahead, the OS0's 90 deg for ones that look down.
 LIDARS = {m.name: m for m in [
-    LidarModel("os1-128", 128, (-22.5, 22.5), 1024, 0.015),
-    LidarModel("os1-64", 64, (-22.5, 22.5), 1024, 0.015),
-    LidarModel("os0-128", 128, (-45.0, 45.0), 1024, 0.02),
+    LidarModel("os1-128", 128, (-22.5, 22.5), 1024, 0.015, 0.0158),
+    LidarModel("os1-64", 64, (-22.5, 22.5), 1024, 0.015, 0.0158),
+    LidarModel("os0-128", 128, (-45.0, 45.0), 1024, 0.02, 0.0277),
 ]}
 
 
@@ -98,15 +109,18 @@ def scan(renderer: Renderer, pose: CameraPose, model: LidarModel,
          rng: np.random.Generator) -> np.ndarray:
     """One revolution of ``model`` at ``pose`` (the LiDAR's x axis along the pose's optical
     axis): (rings, columns, 3) float32 camera-frame points, NaN where no return came."""
-    beams = model.ray_directions().reshape(-1, 3)
-    camera_dirs = beams @ LIDAR_FROM_CAMERA  # the rotation's transpose: LiDAR to camera
-    world_dirs = camera_dirs @ pose.world_from_camera().T
-    t_hit, normals = renderer.cast_rays(np.asarray(pose.position_m, float), world_dirs)
+    # LiDAR to camera axes: the rotation's transpose, on row vectors.
+    camera_dirs = model.ray_directions().reshape(-1, 3) @ LIDAR_FROM_CAMERA
+    camera_origins = model.beam_origins().reshape(-1, 3) @ LIDAR_FROM_CAMERA
+    world_from_camera = pose.world_from_camera()
+    world_dirs = camera_dirs @ world_from_camera.T
+    t_hit, normals = renderer.cast_rays(
+        np.asarray(pose.position_m, float) + camera_origins @ world_from_camera.T, world_dirs)
     cos_incidence = np.abs(np.einsum("ij,ij->i", normals, world_dirs))
     ok = (np.isfinite(t_hit) & (t_hit >= model.min_range_m) & (t_hit <= model.max_range_m)
           & (cos_incidence >= MIN_RETURN_COS) & (rng.random(len(t_hit)) >= model.dropout))
     measured = np.where(ok, t_hit + rng.normal(0.0, model.range_sigma_m, len(t_hit)), np.nan)
-    points = camera_dirs * measured[:, None]
+    points = camera_origins + camera_dirs * measured[:, None]
     return points.astype(np.float32).reshape(model.rings, model.columns, 3)
 
 

@@ -123,9 +123,9 @@ class Renderer:
         return float(z_from - t) if np.isfinite(t) else float("nan")
 
     def cast_rays(self, origin, directions) -> tuple[np.ndarray, np.ndarray]:
-        """First hits of rays from ``origin`` (3,) along the unit ``directions`` (N, 3),
-        world frame: (N,) distances (inf: no hit) and (N, 3) unit normals of the triangles
-        hit (zero where nothing was)."""
+        """First hits of rays from ``origin`` ((3,), or (N, 3): one per ray) along the unit
+        ``directions`` (N, 3), world frame: (N,) distances (inf: no hit) and (N, 3) unit
+        normals of the triangles hit (zero where nothing was)."""
         rays = np.empty((len(directions), 6), np.float32)
         rays[:, :3] = origin
         rays[:, 3:] = directions
