@@ -116,15 +116,18 @@ def test_scanned_floor_lies_at_the_scanners_height_within_the_range_noise():
     assert np.sqrt(np.mean((residual / sigma) ** 2)) == pytest.approx(1.0, abs=0.1)
 
 
-@pytest.mark.parametrize("direction,lidar,height_m,distance_m,riser_m,tread_m", [
+@pytest.mark.parametrize("direction,lidar,height_m,distance_m,riser_m,tread_m,pitch_deg", [
     # A robot's OS1 0.7 m up sees a flight up 3 m ahead riser by riser.
-    ("up", "os1-128", 0.7, 3.0, 0.17, 0.28),
+    ("up", "os1-128", 0.7, 3.0, 0.17, 0.28, 1.0),
     # Looking down a flight takes the OS0's 45 deg below the horizon, and treads shallower
-    # than the beams, or the nosings hide them (a drop-off alone has no riser).
-    ("down", "os0-128", 1.4, 2.5, 0.15, 0.30),
+    # than the beams, or the nosings hide them (a drop-off alone has no riser)...
+    ("down", "os0-128", 1.4, 2.5, 0.15, 0.30, 1.0),
+    # ... or an OS1 pitched down (its cloud in its own, tilted frame: gravity is found).
+    ("down", "os1-128", 1.0, 1.8, 0.15, 0.30, 20.0),
 ])
 def test_scanned_flight_gives_its_direction_riser_and_first_step(direction, lidar, height_m,
-                                                                  distance_m, riser_m, tread_m):
+                                                                  distance_m, riser_m, tread_m,
+                                                                  pitch_deg):
     from stairsense.sim import scenes
     from stairsense.sim.render import CameraPose, Renderer
 
@@ -134,7 +137,7 @@ def test_scanned_flight_gives_its_direction_riser_and_first_step(direction, lida
                                 heading_deg=10.0, nosing_m=0.02, closed_risers=True)
     scene = scenes.build_stairs(rng, params)
     pose = CameraPose(position_m=np.array([0.0, 0.0, scene.camera_floor_z_m + height_m]),
-                      pitch_down_deg=1.0, roll_deg=-0.5)
+                      pitch_down_deg=pitch_deg, roll_deg=-0.5)
     frame, truth, _ = sim.scan_frame(scene, Renderer(scene), pose, sim.LIDARS[lidar], rng,
                                      "test", 0)
     assert not frame.is_organized
