@@ -154,12 +154,12 @@ def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray
     hundred rings of one elevation each, well apart (at least 0.1 deg); the columns are
     the firings' common azimuth step. Where the beams leave from a circle around the
     sensor's axis (Ouster's beam origins, 16-28 mm out), a ring's elevations seen from the
-    origin spread with range; that radius (up to ``MAX_BEAM_ORIGIN_M``) is found as the
-    one that makes the rings thinnest. None where the points show no such rings (a depth
+    origin spread with range; that radius (up to ``MAX_BEAM_ORIGIN_M``, 4 mm apart and
+    then 2 mm either side of the best) is found as the one that makes the rings thinnest. None where the points show no such rings (a depth
     camera's cloud, whose elevations run continuously; a LiDAR cloud turned out of its
     own frame, whose rings tilt). The nearest point takes a shared cell."""
     p = np.asarray(points_m, dtype=np.float64)
-    p = p[np.isfinite(p).all(axis=1)]
+    p = p[np.isfinite(p[:, 0] + p[:, 1] + p[:, 2])]  # (faster than all(axis=1) on N x 3)
     horizontal = np.hypot(p[:, 0], p[:, 2])
     azimuth = np.degrees(np.arctan2(p[:, 0], p[:, 2]))
     keep = (np.abs(azimuth) <= max_azimuth_deg) & (horizontal > MAX_BEAM_ORIGIN_M + 0.05)
@@ -167,26 +167,30 @@ def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray
     if len(p) < 1000:
         return None
 
-    def elevation(radius_m: float) -> np.ndarray:
-        return np.degrees(np.arctan2(-p[:, 1], horizontal - radius_m))
+    def elevation(radius_m: float, points=slice(None)) -> np.ndarray:
+        return np.degrees(np.arctan2(-p[points, 1], horizontal[points] - radius_m))
 
     found = _rings(elevation(0.0))
     if found is None or found[2] > EXACT_RING_SPREAD:
-        # Beams from a circle: its radius 2 mm apart, on 5000 points (one sort each).
+        # Beams from a circle: its radius 4 mm apart, then 2 mm either side of the best,
+        # on 5000 points (one sort each).
         sub = slice(None, None, max(1, len(p) // 5000))
-        radii = np.arange(0.0, MAX_BEAM_ORIGIN_M + 1e-9, 0.002)
-        spreads = [rings[2] if (rings := _rings(elevation(r)[sub])) is not None else np.inf
-                   for r in radii]
-        if np.argmin(spreads) > 0:
-            found = _rings(elevation(float(radii[int(np.argmin(spreads))])))
+
+        def spread(radius: float) -> float:
+            rings = _rings(elevation(radius, sub))
+            return np.inf if rings is None else rings[2]
+
+        coarse = min(np.arange(0.0, MAX_BEAM_ORIGIN_M + 1e-9, 0.004), key=spread)
+        radius = min((coarse - 0.002, coarse, coarse + 0.002), key=lambda r: (
+            spread(r) if 0.0 <= r <= MAX_BEAM_ORIGIN_M else np.inf))
+        if radius > 0.0:
+            found = _rings(elevation(float(radius)))
     if found is None or found[2] > MAX_RING_SPREAD:
         return None
     ring, n_rings, _ = found
-    # The azimuth step: the median gap between neighbours along a ring (one sort of ring
-    # and azimuth in one key: azimuths lie within +-180 deg).
-    along = np.sort(ring * 360.0 + azimuth)
-    gaps = np.diff(along)
-    gaps = gaps[(gaps > 1e-6) & (gaps < 180.0)]
+    # The azimuth step: the median gap between neighbours along the fullest ring.
+    gaps = np.diff(np.sort(azimuth[ring == np.bincount(ring).argmax()]))
+    gaps = gaps[gaps > 1e-6]
     if not len(gaps):
         return None
     step = float(np.median(gaps))
@@ -195,9 +199,10 @@ def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray
     if n_columns > 8 * len(p) / n_rings:  # scattered, not firings at a common step
         return None
     cell = ring * n_columns + column
-    # Sorted by cell, then range (under 1e4 m: one key, exact in float64 for these cells).
-    nearest = np.argsort(cell * 1e4 + np.linalg.norm(p, axis=1))
-    first = nearest[np.flatnonzero(np.diff(cell[nearest], prepend=-1))]
+    distance = np.linalg.norm(p, axis=1)
+    nearest = np.full(n_rings * n_columns, np.inf)
+    np.minimum.at(nearest, cell, distance)
+    first = distance == nearest[cell]  # (points at one cell and one range: the same point)
     grid = np.full((n_rings * n_columns, 3), np.nan, dtype=np.float32)
     grid[cell[first]] = p[first]
     return grid.reshape(n_rings, n_columns, 3)
