@@ -67,3 +67,20 @@ def test_mcap_holds_frames_and_the_stair_model_where_the_detector_put_it(tmp_pat
         assert entity.texts[0].text.startswith(f"stairs {report['label']}")
         checked += 1
     assert checked >= 2
+
+
+def test_mcap_of_a_lidar_run_holds_its_points(tmp_path, capsys):
+    pytest.importorskip("open3d")
+    scans, mcap = tmp_path / "scans", tmp_path / "scans.mcap"
+    assert main(["sim", "--out", str(scans), "--n", "2", "--seed", "2026", "--sensor",
+                 "os1-128"]) == 0
+    assert main(["run", str(scans), "--mcap", str(mcap), "--no-progress"]) == 0
+    from stairsense.io import load_frame
+
+    messages = read_mcap(mcap)
+    assert {t for t, _, _, _ in messages} == {"/camera/points", "/tf", "/stairs", "/report"}
+    clouds = [m for t, _, _, m in messages if t == "/camera/points"]
+    for k, cloud in enumerate(clouds):  # every 4th return of each scan, in order
+        points = np.frombuffer(cloud.data, "<f4").reshape(-1, 3)
+        np.testing.assert_array_equal(
+            points, load_frame(scans / f"mixed_{k:05d}.pcd").points_m[::4])

@@ -4,7 +4,7 @@
   ``/camera/color`` (rgb8, where the frame has colour), frame ``camera``;
 - ``/camera/calibration`` (``foxglove.CameraCalibration``: K and P of the depth camera);
 - ``/camera/points`` (``foxglove.PointCloud``: float32 x, y, z of every ``point_step``-th
-  pixel, camera frame);
+  pixel, or of a point cloud's points, camera frame);
 - ``/tf`` (``foxglove.FrameTransform`` ``floor`` -> ``camera``: the SPEC floor frame, where
   the report gives the gravity used and the camera height);
 - ``/stairs`` (``foxglove.SceneUpdate``, frame ``floor``: entity ``stairs`` with the step
@@ -22,6 +22,7 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.io.sinks import (
+    frame_points,
     frame_time_s,
     label_rgb,
     report_caption,
@@ -59,13 +60,18 @@ class McapSink:
         stamp = m.Timestamp(t_ns // 1_000_000_000, t_ns % 1_000_000_000)
         if frame.is_organized:
             self._write_images(frame, stamp, t_ns)
+        points = frame_points(frame, self.point_step).astype("<f4")
+        f32 = m.PackedElementFieldNumericType.Float32
+        self._points.log(m.PointCloud(
+            timestamp=stamp, frame_id="camera", pose=_pose(m, np.zeros(3), np.eye(3)),
+            point_stride=12, fields=[m.PackedElementField(name=n, offset=4 * i, type=f32)
+                                     for i, n in enumerate("xyz")],
+            data=points.tobytes()), log_time=t_ns)
         self._write_stairs(report, stamp, t_ns)
         self._report.log(m.Log(timestamp=stamp, level=m.LogLevel.Info, name="stairsense",
                                message=report_line(report)), log_time=t_ns)
 
     def _write_images(self, frame: Frame, stamp, t_ns: int) -> None:
-        from stairsense.geometry.organized import grid_points
-
         m, k = self._m, frame.intrinsics
         h, w = frame.depth_m.shape
         depth = np.nan_to_num(frame.depth_m, nan=0.0).astype("<f4")
@@ -82,15 +88,6 @@ class McapSink:
             timestamp=stamp, frame_id="camera", width=w, height=h, distortion_model="plumb_bob",
             D=[0.0] * 5, K=K, R=[1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0],
             P=[k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0]), log_time=t_ns)
-        s = self.point_step
-        points = grid_points(frame.depth_m, k, s, s).reshape(-1, 3)
-        points = np.ascontiguousarray(points[np.isfinite(points[:, 2])], dtype="<f4")
-        f32 = m.PackedElementFieldNumericType.Float32
-        self._points.log(m.PointCloud(
-            timestamp=stamp, frame_id="camera", pose=_pose(m, np.zeros(3), np.eye(3)),
-            point_stride=12, fields=[m.PackedElementField(name=n, offset=4 * i, type=f32)
-                                     for i, n in enumerate("xyz")],
-            data=points.tobytes()), log_time=t_ns)
 
     def _write_stairs(self, report: StairReport, stamp, t_ns: int) -> None:
         m = self._m

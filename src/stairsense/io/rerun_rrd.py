@@ -5,7 +5,8 @@ number, and ``time``, its timestamp or ``index / 30`` s):
 - ``world`` is the SPEC floor frame (z up); ``world/camera`` the camera, placed by the
   report's gravity and camera height where it gives them;
 - ``world/camera/image``: the pinhole camera, with ``depth`` (metres) and ``color``;
-- ``world/camera/points``: every ``point_step``-th pixel as 3-D points, camera frame;
+- ``world/camera/points``: every ``point_step``-th pixel (or point of a point cloud) as
+  3-D points, camera frame;
 - ``world/stairs``: the step edges as line strips in the floor frame (first step first);
 - ``report``: the SPEC report as JSON text.
 """
@@ -20,6 +21,7 @@ import numpy as np
 from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.io.sinks import (
+    frame_points,
     frame_time_s,
     label_rgb,
     report_floor_pose,
@@ -49,8 +51,6 @@ class RerunSink:
         self._rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
 
     def write(self, frame: Frame, report: StairReport) -> None:
-        from stairsense.geometry.organized import grid_points
-
         rr, rec = self._rr, self._rec
         rec.set_time("frame", sequence=frame.index)
         rec.set_time("time", duration=frame_time_s(frame))
@@ -67,9 +67,7 @@ class RerunSink:
                     rr.DepthImage(np.nan_to_num(frame.depth_m, nan=0.0), meter=1.0))
             if frame.color is not None:
                 rec.log("world/camera/image/color", rr.Image(frame.color))
-            s = self.point_step
-            points = grid_points(frame.depth_m, k, s, s).reshape(-1, 3)
-            rec.log("world/camera/points", rr.Points3D(points[np.isfinite(points[:, 2])]))
+        rec.log("world/camera/points", rr.Points3D(frame_points(frame, self.point_step)))
         edges = stair_edges_floor_m(report)
         colour = label_rgb(report.label)
         rec.log("world/stairs", rr.LineStrips3D(edges, colors=[colour] * len(edges),

@@ -135,6 +135,19 @@ class SummarySink:
         return markdown_table(["run summary", "value"], rows)
 
 
+def frame_points(frame: Frame, step: int) -> np.ndarray:
+    """(N, 3) float32 finite camera-frame points of ``frame`` to draw: those of every
+    ``step``-th pixel of its depth image, or for a point cloud every ``step``-th of its
+    points."""
+    from stairsense.geometry.organized import grid_points
+
+    if frame.is_organized:
+        points = grid_points(frame.depth_m, frame.intrinsics, step, step).reshape(-1, 3)
+    else:
+        points = frame.points_m[::step]
+    return np.ascontiguousarray(points[np.isfinite(points[:, 2])], dtype=np.float32)
+
+
 def stair_edges_floor_m(report: StairReport) -> np.ndarray:
     """(N, 2, 3) end points (floor frame, m) of the report's step edges, first step first
     (its ``extra.edges_floor_m``; none for the classifier methods)."""
