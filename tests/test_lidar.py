@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from stairsense.geometry import depth_to_points
+from stairsense.geometry import depth_to_points, voxel_downsample
 from stairsense.geometry.frames import LIDAR_FROM_CAMERA
 from stairsense.geometry.organized import ring_grid
 from stairsense.io import PointCloud, load_frame, write_point_cloud
@@ -81,7 +81,10 @@ def test_ring_grid_refuses_clouds_without_rings():
     # A floor 1 m below a camera pitched 20 deg down: elevations run continuously.
     depth = np.broadcast_to(np.where(v > 100, 2.0 + 0.01 * v, 0.0), (480, 640)).astype(np.float32)
     cloud = depth_to_points(np.where(depth > 0, depth, np.nan), camera).reshape(-1, 3)
-    assert ring_grid(cloud[np.isfinite(cloud).all(axis=1)]) is None
+    cloud = cloud[np.isfinite(cloud).all(axis=1)]
+    assert ring_grid(cloud) is None
+    # Thinned to 2 cm voxels (as PCL pipelines do), its elevations leave gaps: no rings yet.
+    assert ring_grid(voxel_downsample(cloud, 0.02)) is None
     # A scan turned out of the LiDAR's frame (5 deg of roll): its rings tilt across the view.
     c, s = np.cos(np.radians(5.0)), np.sin(np.radians(5.0))
     roll = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
