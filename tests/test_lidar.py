@@ -200,3 +200,26 @@ def test_sim_writes_and_eval_reads_a_lidar_data_set(tmp_path):
                              capture_output=True, text=True, check=False)
     assert refused.returncode == 2
     assert refused.stderr.strip().endswith("no walk preset, no --camera")
+
+
+def test_flight_whose_foot_lies_under_the_lowest_beam_is_found_by_its_upper_treads():
+    from stairsense.sim import scenes
+    from stairsense.sim.render import CameraPose, Renderer
+
+    rng = np.random.default_rng(3)
+    params = scenes.StairParams(direction="up", num_steps=10, riser_m=0.18, tread_m=0.28,
+                                width_m=1.4, distance_m=1.2, heading_deg=-5.0, nosing_m=0.02,
+                                closed_risers=True)
+    scene = scenes.build_stairs(rng, params)
+    # An OS1 1.4 m up sees the floor from 3.4 m on: the first three treads lie under it.
+    pose = CameraPose(position_m=np.array([0.0, 0.0, scene.camera_floor_z_m + 1.4]),
+                      pitch_down_deg=0.5)
+    frame, truth, _ = sim.scan_frame(scene, Renderer(scene), pose, sim.LIDARS["os1-128"], rng,
+                                     "test", 0)
+    report = GeometricDetector().detect(frame)
+    assert report.label == truth.label == "up"
+    s, t = report.stairs, truth.stairs
+    assert s.riser_height_m == pytest.approx(0.18, abs=0.01)
+    # The first edges are placed one run apart back from the first seen.
+    assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.1)
+    assert s.num_steps >= 5

@@ -172,7 +172,7 @@ FLOOR_SEEN_OVER = 0.05
 # Most points where a riser stands must be steep (not flat): see _riser_steep_share.
 MIN_RISER_STEEP_SHARE = 0.5
 RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
-MAX_UNSEEN_FIRST_EDGES = 4  # see _fill_edges
+MAX_UNSEEN_FIRST_EDGES = 4  # see _fill_edges and _regular_chain
 # Between levels the treads show, far fewer riser points need be steep (see _risers_stand).
 MIN_LEVEL_RISER_STEEP_SHARE = 0.25
 
@@ -2256,7 +2256,9 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
     """Levels at ``heights[start] + sign * k * R``: for every candidate rise R (a gap
     between two levels within [min_rise, max_rise]), the levels that lie within
     max(2.5 cm, 15 % of R) of a multiple of R (the most populated one per k), walked from
-    k = 1 allowing single missing steps. The chain with most steps less 0.75 per gap wins
+    k = 1 allowing single missing steps (or, where neither k = 1 nor k = 2 is seen, from
+    the first k up to ``MAX_UNSEEN_FIRST_EDGES`` + 1 followed by the next two, the steps
+    before it gaps). The chain with most steps less 0.75 per gap wins
     (so that R / 2, which fills every other step, never does), then the one with most
     ``support(i, j)`` summed over its steps. Returns ``(level index, k)`` pairs, start
     first; just the start when no chain has ``min_support``."""
@@ -2276,6 +2278,12 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
                 by_k[int(k[j])] = int(j)
         chain, gaps, total = [(start, 0)], 0, 0
         step = 1
+        if step not in by_k and step + 1 not in by_k:
+            # The first treads unseen (under a level LiDAR's lowest beam): the chain may
+            # start up to MAX_UNSEEN_FIRST_EDGES steps up where three steps follow.
+            first = min((j for j in by_k if j <= 1 + MAX_UNSEEN_FIRST_EDGES), default=None)
+            if first is not None and all(first + d in by_k for d in (1, 2)):
+                gaps, step = first - 1, first
         while step in by_k or step + 1 in by_k:
             if step not in by_k:
                 gaps += 1
