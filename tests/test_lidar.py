@@ -172,8 +172,12 @@ def test_a_cloud_in_the_lidars_own_frame_is_read_with_cloud_frame_lidar(tmp_path
         return json.loads(out.stdout)
 
     assert detect("--cloud-frame", "lidar")["label"] == "up"
-    # Read as a camera-frame cloud, the LiDAR's z (up) is taken for depth: no stairs.
+    # Read as a camera-frame cloud, the LiDAR's z (up) is taken for depth: no stairs; info
+    # says what the file looks like.
     assert detect()["label"] == "none"
+    info = subprocess.run([sys.executable, "-m", "stairsense", "info", str(path)],
+                          capture_output=True, text=True, check=True).stdout
+    assert "a LiDAR's own frame (x forward, z up); read it with --cloud-frame lidar" in info
     bad = subprocess.run([sys.executable, "-m", "stairsense", "detect", str(path),
                           "--cloud-frame", "body"], capture_output=True, text=True,
                          check=False)
