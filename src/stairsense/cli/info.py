@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from stairsense.errors import InputError
-from stairsense.geometry.frames import LIDAR_FROM_CAMERA
+from stairsense.geometry.frames import camera_from_lidar
 from stairsense.geometry.organized import ring_grid
 from stairsense.io import (
     intrinsics_from_organized,
@@ -153,7 +153,7 @@ def describe_cloud(path: Path) -> list[str]:
     if rings is not None:
         lines.append(f"LiDAR rings: {rings.shape[0]} rings x {rings.shape[1]} firings within "
                      "60 deg of the optical axis (the camera frame's z)")
-    elif (turned := ring_grid(points[finite] @ LIDAR_FROM_CAMERA.astype(np.float32))) is not None:
+    elif (turned := ring_grid(camera_from_lidar(points[finite]))) is not None:
         lines.append(f"LiDAR rings about its z axis ({turned.shape[0]} rings): a LiDAR's own "
                      "frame (x forward, z up); read it with --cloud-frame lidar")
     return lines

@@ -16,6 +16,14 @@ import numpy as np
 LIDAR_FROM_CAMERA = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
+def camera_from_lidar(vectors) -> np.ndarray:
+    """Vectors or points (..., 3) in a LiDAR's own axes (x forward, y left, z up) in camera
+    axes (x right, y down, z forward), the LiDAR's x axis the optical axis; float32 stays
+    float32."""
+    v = np.asarray(vectors)
+    return v @ LIDAR_FROM_CAMERA.astype(v.dtype if v.dtype == np.float32 else float)
+
+
 def floor_from_camera_rotation(gravity_cam) -> np.ndarray:
     """(3, 3) rotation taking camera-frame vectors to the floor frame.
 

@@ -155,9 +155,10 @@ def ring_grid(points_m: np.ndarray, max_azimuth_deg: float = 60.0) -> np.ndarray
     the firings' common azimuth step. Where the beams leave from a circle around the
     sensor's axis (Ouster's beam origins, 16-28 mm out), a ring's elevations seen from the
     origin spread with range; that radius (up to ``MAX_BEAM_ORIGIN_M``, 4 mm apart and
-    then 2 mm either side of the best) is found as the one that makes the rings thinnest. None where the points show no such rings (a depth
-    camera's cloud, whose elevations run continuously; a LiDAR cloud turned out of its
-    own frame, whose rings tilt). The nearest point takes a shared cell."""
+    then 2 mm either side of the best) is found as the one that makes the rings thinnest.
+    None where the points show no such rings (a depth camera's cloud, whose elevations run
+    continuously; a LiDAR cloud turned out of its own frame, whose rings tilt). The
+    nearest point takes a shared cell."""
     p = np.asarray(points_m, dtype=np.float64)
     p = p[np.isfinite(p[:, 0] + p[:, 1] + p[:, 2])]  # (faster than all(axis=1) on N x 3)
     horizontal = np.hypot(p[:, 0], p[:, 2])

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from stairsense.errors import InputError
-from stairsense.geometry.frames import LIDAR_FROM_CAMERA
+from stairsense.geometry.frames import camera_from_lidar
 from stairsense.io.camera import read_camera
 from stairsense.io.color import COLOR_SUFFIXES, read_color
 from stairsense.io.depth import read_depth
@@ -71,9 +71,8 @@ def _cloud_frame(path, camera_path, color_path, index: int, cloud_frame: str) ->
         camera_path = _companion(frame_stem(path), (CAMERA_SUFFIX,))
     gravity = None if camera_path is None else read_camera(camera_path).gravity
     if cloud_frame == "lidar":
-        # Row vectors: p_camera = p_lidar @ LIDAR_FROM_CAMERA (its inverse is its transpose).
-        cloud.points_m = cloud.points_m @ LIDAR_FROM_CAMERA.astype(np.float32)
-        gravity = None if gravity is None else tuple(np.asarray(gravity) @ LIDAR_FROM_CAMERA)
+        cloud.points_m = camera_from_lidar(cloud.points_m)
+        gravity = None if gravity is None else tuple(camera_from_lidar(gravity))
     if cloud.organized_shape is not None:
         grid = cloud.points_m.reshape(*cloud.organized_shape, 3)
         intrinsics, rms_px = intrinsics_from_organized(grid)

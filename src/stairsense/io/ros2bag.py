@@ -33,7 +33,7 @@ import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
-from stairsense.geometry.frames import LIDAR_FROM_CAMERA
+from stairsense.geometry.frames import camera_from_lidar
 from stairsense.types import CameraIntrinsics, Frame
 
 IMAGE, CAMERA_INFO, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/Imu"
@@ -243,9 +243,8 @@ class Ros2BagSource:
         where = f"{self.path} ({self.cloud_topic}, frame {index})"
         points = cloud_points(msg, where)
         if not msg.header.frame_id.endswith(OPTICAL_FRAME_SUFFIX):
-            # Body axes (x forward, y left, z up) to the camera's; row vectors.
-            points = points @ LIDAR_FROM_CAMERA.astype(np.float32)
-            gravity = None if gravity is None else gravity @ LIDAR_FROM_CAMERA
+            points = camera_from_lidar(points)  # body axes: x forward, y left, z up
+            gravity = None if gravity is None else camera_from_lidar(gravity)
         if not len(points):
             raise InputError("point cloud has no valid points", where)
         stamp = msg.header.stamp

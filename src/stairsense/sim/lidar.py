@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stairsense.geometry import normalized_coordinates
-from stairsense.geometry.frames import LIDAR_FROM_CAMERA
+from stairsense.geometry.frames import camera_from_lidar
 from stairsense.sim.render import CameraPose, Lighting, Renderer
 from stairsense.sim.truth import frame_truth
 from stairsense.types import CameraIntrinsics, Frame
@@ -48,20 +48,24 @@ class LidarModel:
     max_range_m: float = 50.0
     dropout: float = 0.01
 
+    def azimuths(self) -> np.ndarray:
+        """(columns,) firing azimuths (rad, counter-clockwise from forward), from straight
+        back turning counter-clockwise."""
+        return np.pi - 2.0 * np.pi * np.arange(self.columns) / self.columns
+
     def ray_directions(self) -> np.ndarray:
         """(rings, columns, 3) unit beam directions in the LiDAR frame (x forward, y left,
-        z up), rows from the highest beam down, columns from straight back turning
-        counter-clockwise."""
+        z up), rows from the highest beam down, columns as :meth:`azimuths`."""
         elevation = np.radians(np.linspace(self.elevation_deg[1], self.elevation_deg[0],
                                            self.rings))
-        azimuth = np.pi - 2.0 * np.pi * np.arange(self.columns) / self.columns
+        azimuth = self.azimuths()
         ce, se = np.cos(elevation)[:, None], np.sin(elevation)[:, None]
         return np.stack(np.broadcast_arrays(ce * np.cos(azimuth), ce * np.sin(azimuth), se),
                         axis=-1)
 
     def beam_origins(self) -> np.ndarray:
         """(rings, columns, 3) LiDAR-frame points the beams leave from (see the class)."""
-        azimuth = np.pi - 2.0 * np.pi * np.arange(self.columns) / self.columns
+        azimuth = self.azimuths()
         origin = self.beam_origin_m * np.stack([np.cos(azimuth), np.sin(azimuth),
                                                 np.zeros(self.columns)], axis=-1)
         return np.broadcast_to(origin, (self.rings, self.columns, 3))
@@ -109,9 +113,8 @@ def scan(renderer: Renderer, pose: CameraPose, model: LidarModel,
          rng: np.random.Generator) -> np.ndarray:
     """One revolution of ``model`` at ``pose`` (the LiDAR's x axis along the pose's optical
     axis): (rings, columns, 3) float32 camera-frame points, NaN where no return came."""
-    # LiDAR to camera axes: the rotation's transpose, on row vectors.
-    camera_dirs = model.ray_directions().reshape(-1, 3) @ LIDAR_FROM_CAMERA
-    camera_origins = model.beam_origins().reshape(-1, 3) @ LIDAR_FROM_CAMERA
+    camera_dirs = camera_from_lidar(model.ray_directions().reshape(-1, 3))
+    camera_origins = camera_from_lidar(model.beam_origins().reshape(-1, 3))
     world_from_camera = pose.world_from_camera()
     world_dirs = camera_dirs @ world_from_camera.T
     t_hit, normals = renderer.cast_rays(
