@@ -227,3 +227,13 @@ def test_flight_whose_foot_lies_under_the_lowest_beam_is_found_by_its_upper_trea
     # The first edges are placed one run apart back from the first seen.
     assert s.first_step.distance_m == pytest.approx(t.first_step.distance_m, abs=0.1)
     assert s.num_steps >= 5
+
+
+def test_scan_whose_steep_points_make_no_height_slice_is_none_not_an_error():
+    from stairsense.methods.geometric import _edge_lines
+    from stairsense.sim.generate import render_frame
+
+    assert _edge_lines([]) is None
+    # A floor scene's OS0 scan: too few steep points in every slice for the risers' heading.
+    report = GeometricDetector().detect(render_frame(99, 43, "negatives", sensor="os0-128").frame)
+    assert report.label == "none"

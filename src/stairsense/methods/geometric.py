@@ -1954,7 +1954,10 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
-    foot at floor height). Returns (unit normal, inlier mask per group) or None."""
+    foot at floor height). Returns (unit normal, inlier mask per group) or None (also
+    without groups)."""
+    if not groups:
+        return None
     normals = _hough_normals(float(angles_deg[0]), float(angles_deg[1]))
     n_angles = len(normals)
     # All groups at once: points per half-window bin, per group and angle, counted from
