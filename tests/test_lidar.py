@@ -109,11 +109,12 @@ def test_scanned_floor_lies_at_the_scanners_height_within_the_range_noise():
     lidar = points.reshape(-1, 3) @ LIDAR_FROM_CAMERA.T
     hit = np.isfinite(lidar).all(axis=1)
     elevation = np.repeat(np.linspace(22.5, -22.5, 64), 1024)
-    # Beams above the horizon see the sky; of those below, the floor's returns lie 0.9 m down,
-    # the range noise (1.5 cm) shrunk by the beam's sine.
+    # Beams above the horizon see the sky; those 7 deg down or more meet the floor within
+    # 7.4 m and return but for the 1 % dropped; the floor's returns lie 0.9 m down, the
+    # range noise (1.5 cm) shrunk by the beam's sine.
     assert not hit[elevation > 0].any()
+    assert hit[elevation < -7.0].mean() > 0.97
     floor = hit & (elevation < -3.0) & (np.linalg.norm(lidar, axis=1) < 8.0)
-    assert floor.sum() > 0.9 * ((elevation < -3.0).sum() / 1024 * 1024) * 0.5
     residual = lidar[floor, 2] + 0.9
     sigma = model.range_sigma_m * np.abs(np.sin(np.radians(elevation[floor])))
     assert np.sqrt(np.mean((residual / sigma) ** 2)) == pytest.approx(1.0, abs=0.1)

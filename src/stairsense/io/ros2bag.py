@@ -131,38 +131,32 @@ class Ros2BagSource:
                 if clouds and depth_topic is None
                 and not any(e in DEPTH_ENCODINGS for e in encodings.values()) else None)
             if self.cloud_topic is not None:
-                self._init_clouds(reader, topics, imu_topic)
-                return
-            self.depth_topic = depth_topic or self._find_depth(encodings)
-            self.color_topic = color_topic or min(
-                (t for t, e in encodings.items()
-                 if e in COLOR_ENCODINGS and t != self.depth_topic),
-                key=lambda t: ("color" not in t.lower(), t), default=None)
-            self.info_topic = info_topic or self._find(topics, CAMERA_INFO,
-                                                      _namespace(self.depth_topic))
-            self.imu_topic = imu_topic or self._find(topics, IMU, None, "accel", required=False)
-            for topic, msgtype in ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
-                                   (self.imu_topic, IMU), (self.color_topic, IMAGE)):
+                # Point cloud mode: the clouds and an Imu.
+                self.depth_topic = self.info_topic = self.color_topic = None
+                self.imu_topic = imu_topic or self._find(topics, IMU, None, required=False)
+                frames_topic = self.cloud_topic
+                expected = ((self.cloud_topic, CLOUD), (self.imu_topic, IMU))
+            else:
+                self.depth_topic = depth_topic or self._find_depth(encodings)
+                self.color_topic = color_topic or min(
+                    (t for t, e in encodings.items()
+                     if e in COLOR_ENCODINGS and t != self.depth_topic),
+                    key=lambda t: ("color" not in t.lower(), t), default=None)
+                self.info_topic = info_topic or self._find(topics, CAMERA_INFO,
+                                                          _namespace(self.depth_topic))
+                self.imu_topic = imu_topic or self._find(topics, IMU, None, "accel",
+                                                         required=False)
+                frames_topic = self.depth_topic
+                expected = ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
+                            (self.imu_topic, IMU), (self.color_topic, IMAGE))
+            for topic, msgtype in expected:
                 if topic is not None and topics.get(topic) != msgtype:
                     found = topics.get(topic)
                     raise InputError(f"topic {topic} is {'missing' if found is None else found}"
                                      f", expected {msgtype}", self.path)
             self.frames_total = sum(c.msgcount for c in reader.connections
-                                    if c.topic == self.depth_topic)
-        self.name = f"ROS 2 bag {self.path} ({self.depth_topic})"
-
-    def _init_clouds(self, reader, topics: dict[str, str], imu_topic: str | None) -> None:
-        """The point cloud mode's topics: ``cloud_topic`` and an Imu."""
-        self.depth_topic = self.info_topic = self.color_topic = None
-        self.imu_topic = imu_topic or self._find(topics, IMU, None, required=False)
-        for topic, msgtype in ((self.cloud_topic, CLOUD), (self.imu_topic, IMU)):
-            if topic is not None and topics.get(topic) != msgtype:
-                found = topics.get(topic)
-                raise InputError(f"topic {topic} is {'missing' if found is None else found}, "
-                                 f"expected {msgtype}", self.path)
-        self.frames_total = sum(c.msgcount for c in reader.connections
-                                if c.topic == self.cloud_topic)
-        self.name = f"ROS 2 bag {self.path} ({self.cloud_topic})"
+                                    if c.topic == frames_topic)
+        self.name = f"ROS 2 bag {self.path} ({frames_topic})"
 
     @contextmanager
     def _open(self):
