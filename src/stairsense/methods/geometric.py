@@ -1346,7 +1346,13 @@ class GeometricDetector:
         side = np.array([-travel[1], travel[0]])
         edges = []
         for j, (group, s) in enumerate(zip(groups, s_groups)):
+            # The tooth centred on its points, by up to 2 cm: the comb is on a 1 cm grid,
+            # its run common to all teeth.
             at = s0 + j * run
+            for _ in range(2):
+                near = s[np.abs(s - at) <= 0.04]
+                if len(near):
+                    at = float(np.clip(_median(near), s0 + j * run - 0.02, s0 + j * run + 0.02))
             keep = np.abs(s - at) <= 0.04
             beside = max(np.count_nonzero(np.abs(s - (at + d)) <= 0.04)
                          for d in (-0.5 * run, 0.5 * run))
