@@ -1,2 +1,3 @@
 """Scoring detectors against ground truth (``metrics``), reading evaluation data sets
-(``dataset``), timing them (``bench``) and printing the results as tables (``tables``)."""
+(``dataset``), timing them (``bench``), perturbing frames for robustness checks
+(``perturb``) and printing the results as tables (``tables``)."""

@@ -1,0 +1,172 @@
+"""Perturbations of depth frames for robustness checks: what another camera, mounting, driver
+setting or sensor model does to the same scene. Each is a pure function of a :class:`Frame`
+(organized: a depth image with intrinsics) to a new one; the true report stays valid unless
+the function says how it changes (:func:`mirror_truth`).
+
+- :func:`rolled`: the camera rolled about its optical axis (a chest or waist mount that
+  leans), gravity turned with it; exact for any pinhole.
+- :func:`mirrored`: the scene mirrored left to right (headings change sign).
+- :func:`without_gravity`: no IMU.
+- :func:`decimated`: RealSense's decimation filter (median of each block's valid pixels,
+  intrinsics scaled).
+- :func:`with_axial_noise`: extra white depth noise growing as z^2 (a noisier sensor).
+- :func:`with_dropout_blobs`: holes in blobs over a share of the image.
+- :func:`filled_from_left`: RealSense's hole-filling filter, mode ``fill_from_left``.
+- :func:`range_limited`: depth beyond a range invalid (a shorter-range sensor).
+
+:data:`PERTURBATIONS` names each with its parameters, as ``benchmarks/robustness.py`` runs
+them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import cv2
+import numpy as np
+
+from stairsense.errors import InputError
+from stairsense.types import CameraIntrinsics, Frame, StairReport
+
+
+def _organized(frame: Frame) -> tuple[np.ndarray, CameraIntrinsics]:
+    if frame.depth_m is None:
+        raise InputError("perturbations need a depth image, not a point cloud", frame.source)
+    return frame.depth_m, frame.intrinsics
+
+
+def _with(frame: Frame, depth_m: np.ndarray, intrinsics: CameraIntrinsics | None = None,
+          gravity=..., color=...) -> Frame:
+    """``frame`` with a new depth image (NaN: none) and, where given, new intrinsics,
+    gravity (a unit vector, down, or None) and colour (by default kept where the image
+    size is, else dropped)."""
+    intrinsics = intrinsics or frame.intrinsics
+    g = frame.gravity if gravity is ... else gravity
+    g = None if g is None else tuple(float(v) for v in g)
+    if color is ...:
+        color = frame.color if intrinsics.shape == frame.intrinsics.shape else None
+    return replace(frame, depth_m=np.asarray(depth_m, dtype=np.float32), color=color,
+                   intrinsics=intrinsics.with_gravity(g), gravity=g)
+
+
+def rolled(frame: Frame, roll_deg: float) -> Frame:
+    """The view of the camera rolled by ``roll_deg`` about its optical axis (a point's
+    coordinates turn as x' = cos x + sin y, y' = -sin x + cos y). Each new pixel
+    takes the depth along its turned ray (nearest pixel; z is unchanged by a turn about
+    the axis); pixels whose ray leaves the old image are invalid."""
+    depth, k = _organized(frame)
+    a = np.radians(roll_deg)
+    c, s = np.cos(a), np.sin(a)
+    # New camera axes in the old: x' = c x + s y, y' = -s x + c y (a turn about z).
+    u, v = np.meshgrid(np.arange(k.width, dtype=np.float32), np.arange(k.height, dtype=np.float32))
+    x, y = (u - k.cx) / k.fx, (v - k.cy) / k.fy
+    x_old, y_old = c * x - s * y, s * x + c * y
+    map_u = (k.cx + k.fx * x_old).astype(np.float32)
+    map_v = (k.cy + k.fy * y_old).astype(np.float32)
+    out = cv2.remap(depth, map_u, map_v, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
+                    borderValue=float("nan"))
+    gravity = None
+    if frame.gravity is not None:
+        gx, gy, gz = frame.gravity
+        gravity = (c * gx + s * gy, -s * gx + c * gy, gz)
+    return _with(frame, out, gravity=gravity)
+
+
+def mirrored(frame: Frame) -> Frame:
+    """The scene mirrored left to right: the image flipped, ``cx`` and gravity's x with it."""
+    depth, k = _organized(frame)
+    intrinsics = replace(k, cx=k.width - 1 - k.cx)
+    gravity = None if frame.gravity is None else (-frame.gravity[0], *frame.gravity[1:])
+    color = None if frame.color is None else frame.color[:, ::-1].copy()
+    return _with(frame, depth[:, ::-1].copy(), intrinsics, gravity, color)
+
+
+def mirror_truth(truth: StairReport) -> StairReport:
+    """The true report of a :func:`mirrored` frame: headings change sign."""
+    stairs = truth.stairs
+    if stairs is None or stairs.first_step is None:
+        return truth
+    first = replace(stairs.first_step, heading_deg=-stairs.first_step.heading_deg)
+    return replace(truth, stairs=replace(stairs, first_step=first))
+
+
+def without_gravity(frame: Frame) -> Frame:
+    """The frame with no IMU gravity."""
+    return _with(frame, frame.depth_m, gravity=None)
+
+
+def decimated(frame: Frame, factor: int = 2) -> Frame:
+    """RealSense's decimation filter: each ``factor`` x ``factor`` block becomes the median
+    of its valid pixels (invalid where it has none); the intrinsics scale with the image
+    (pixel centres: ``c' = (c + 0.5) / factor - 0.5``)."""
+    depth, k = _organized(frame)
+    h, w = k.height // factor, k.width // factor
+    blocks = depth[:h * factor, :w * factor].reshape(h, factor, w, factor).transpose(0, 2, 1, 3)
+    blocks = blocks.reshape(h, w, factor * factor)
+    valid = np.isfinite(blocks)
+    out = np.full((h, w), np.nan, dtype=np.float32)
+    any_valid = valid.any(axis=2)
+    # Median of the valid ones: sort with invalid last, take the middle of the valid count.
+    ordered = np.sort(np.where(valid, blocks, np.inf), axis=2)
+    n = valid.sum(axis=2)
+    lo = np.take_along_axis(ordered, np.maximum((n - 1) // 2, 0)[..., None], axis=2)[..., 0]
+    hi = np.take_along_axis(ordered, np.maximum(n // 2, 0)[..., None], axis=2)[..., 0]
+    out[any_valid] = 0.5 * (lo[any_valid] + hi[any_valid])
+    intrinsics = replace(k, width=w, height=h, fx=k.fx / factor, fy=k.fy / factor,
+                         cx=(k.cx + 0.5) / factor - 0.5, cy=(k.cy + 0.5) / factor - 0.5)
+    return _with(frame, out, intrinsics)
+
+
+def with_axial_noise(frame: Frame, sigma_at_1m_m: float, rng: np.random.Generator) -> Frame:
+    """Extra white depth noise of standard deviation ``sigma_at_1m_m * z^2`` (z in m)."""
+    depth, _ = _organized(frame)
+    noise = rng.standard_normal(depth.shape).astype(np.float32)
+    return _with(frame, depth + noise * np.float32(sigma_at_1m_m) * depth * depth)
+
+
+def with_dropout_blobs(frame: Frame, share: float, blob_px: int,
+                       rng: np.random.Generator) -> Frame:
+    """Holes in blobs about ``blob_px`` across over ``share`` of the image (a smooth random
+    field thresholded at that share)."""
+    depth, k = _organized(frame)
+    coarse = rng.random((k.height // blob_px + 1, k.width // blob_px + 1)).astype(np.float32)
+    field = cv2.resize(coarse, (k.width, k.height), interpolation=cv2.INTER_LINEAR)
+    threshold = np.quantile(field, share)
+    return _with(frame, np.where(field < threshold, np.float32(np.nan), depth))
+
+
+def filled_from_left(frame: Frame) -> Frame:
+    """RealSense's hole-filling filter in mode ``fill_from_left``: each invalid pixel takes
+    the nearest valid value to its left in its row (invalid where there is none)."""
+    depth, _ = _organized(frame)
+    valid = np.isfinite(depth)
+    cols = np.where(valid, np.arange(depth.shape[1])[None, :], -1)
+    last = np.maximum.accumulate(cols, axis=1)
+    rows = np.arange(depth.shape[0])[:, None]
+    out = np.where(last >= 0, depth[rows, np.maximum(last, 0)], np.float32(np.nan))
+    return _with(frame, out)
+
+
+def range_limited(frame: Frame, max_range_m: float) -> Frame:
+    """Depth beyond ``max_range_m`` (z) invalid."""
+    depth, _ = _organized(frame)
+    return _with(frame, np.where(depth <= max_range_m, depth, np.float32(np.nan)))
+
+
+#: Name -> f(frame, rng) of each perturbation ``benchmarks/robustness.py`` runs; the truth
+#: of ``mirror`` is :func:`mirror_truth`'s.
+PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
+    "none": lambda f, rng: f,
+    "roll 10 deg": lambda f, rng: rolled(f, 10.0 if rng.random() < 0.5 else -10.0),
+    "roll 20 deg": lambda f, rng: rolled(f, 20.0 if rng.random() < 0.5 else -20.0),
+    "mirror": lambda f, rng: mirrored(f),
+    "no IMU": lambda f, rng: without_gravity(f),
+    "roll 10 deg, no IMU": lambda f, rng: without_gravity(
+        rolled(f, 10.0 if rng.random() < 0.5 else -10.0)),
+    "decimation 2": lambda f, rng: decimated(f, 2),
+    "noise + 0.25 % z^2": lambda f, rng: with_axial_noise(f, 0.0025, rng),
+    "holes 12 %": lambda f, rng: with_dropout_blobs(f, 0.12, 8, rng),
+    "range 4 m": lambda f, rng: range_limited(f, 4.0),
+    "hole filling (left)": lambda f, rng: filled_from_left(f),
+}

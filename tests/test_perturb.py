@@ -1,0 +1,129 @@
+"""Perturbations for robustness checks (stairsense.eval.perturb) against analytic depth, and
+the geometric detector on perturbed frames of a rendered flight."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stairsense.eval import perturb
+from stairsense.methods import GeometricDetector
+from stairsense.sim import generate
+from stairsense.types import CameraIntrinsics, Frame
+
+K = CameraIntrinsics(width=160, height=120, fx=110.0, fy=100.0, cx=83.3, cy=57.6)
+
+
+def floor_depth(k: CameraIntrinsics, gravity, height_m: float = 1.2) -> np.ndarray:
+    """(H, W) z-depth of a floor ``height_m`` below a camera whose down is ``gravity``
+    (camera frame), NaN where the ray misses it or meets it beyond 8 m."""
+    u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
+    rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u, float)], axis=-1)
+    down = rays @ np.asarray(gravity, float)
+    z = np.where(down > 1e-6, height_m / np.maximum(down, 1e-6), np.nan)
+    return np.where(z < 8.0, z, np.nan).astype(np.float32)
+
+
+def pitched_down(deg: float) -> np.ndarray:
+    a = np.radians(deg)
+    return np.array([0.0, np.cos(a), np.sin(a)])
+
+
+def floor_frame(gravity) -> Frame:
+    return Frame(depth_m=floor_depth(K, gravity), intrinsics=K.with_gravity(gravity))
+
+
+def test_rolled_frame_is_the_floor_seen_by_the_rolled_camera():
+    """A floor seen pitched 25 deg down, rolled 15 deg: the depth of the same floor seen
+    with gravity turned by the roll (within the nearest pixel's change of depth), and
+    the frame's gravity is that turned vector; rolled by 0 deg it is unchanged."""
+    g = pitched_down(25.0)
+    frame = floor_frame(g)
+    assert np.array_equal(perturb.rolled(frame, 0.0).depth_m, frame.depth_m, equal_nan=True)
+    out = perturb.rolled(frame, 15.0)
+    a = np.radians(15.0)
+    turned = np.array([np.cos(a) * g[0] + np.sin(a) * g[1], -np.sin(a) * g[0] + np.cos(a) * g[1],
+                       g[2]])
+    np.testing.assert_allclose(out.gravity, turned, atol=1e-9)
+    expected = floor_depth(K, turned)
+    both = np.isfinite(out.depth_m) & np.isfinite(expected)
+    assert both.mean() > 0.5
+    # Nearest-pixel lookups: a floor's depth changes by a few % from one pixel to the next.
+    rel = np.abs(out.depth_m[both] - expected[both]) / expected[both]
+    assert np.median(rel) < 0.01 and rel.max() < 0.08
+    # Rays that leave the old image are invalid, not filled.
+    assert np.isnan(out.depth_m[0, 0]) or np.isnan(out.depth_m[-1, -1])
+
+
+def test_mirrored_frame_is_the_mirrored_floor_and_mirrors_back():
+    g = np.array([0.2, 0.9, 0.39]) / np.linalg.norm([0.2, 0.9, 0.39])
+    frame = floor_frame(g)
+    out = perturb.mirrored(frame)
+    np.testing.assert_allclose(out.gravity, [-g[0], g[1], g[2]], atol=1e-12)
+    assert out.intrinsics.cx == pytest.approx(K.width - 1 - K.cx)
+    np.testing.assert_allclose(out.depth_m, floor_depth(out.intrinsics, out.gravity), rtol=1e-5)
+    back = perturb.mirrored(out)
+    assert np.array_equal(back.depth_m, frame.depth_m, equal_nan=True)
+    assert back.intrinsics == frame.intrinsics
+
+
+def test_decimated_frame_halves_the_camera_and_takes_block_medians():
+    frame = floor_frame(pitched_down(30.0))
+    out = perturb.decimated(frame, 2)
+    k = out.intrinsics
+    assert (k.width, k.height, k.fx, k.fy) == (80, 60, 55.0, 50.0)
+    assert (k.cx, k.cy) == (pytest.approx(41.4), pytest.approx(28.55))
+    both = np.isfinite(out.depth_m)
+    expected = floor_depth(k, out.gravity)
+    np.testing.assert_allclose(out.depth_m[both], expected[both], rtol=0.01)
+    # A block with one valid pixel takes it; with none stays invalid.
+    depth = np.full((4, 4), np.nan, np.float32)
+    depth[0, 1], depth[2:, 2:] = 3.0, [[1.0, 2.0], [4.0, np.nan]]
+    small = Frame(depth_m=depth, intrinsics=CameraIntrinsics(4, 4, 5.0, 5.0, 1.5, 1.5))
+    np.testing.assert_array_equal(perturb.decimated(small, 2).depth_m,
+                                  [[3.0, np.nan], [np.nan, 2.0]])
+
+
+def test_hole_filling_from_left_takes_the_last_valid_value_in_the_row():
+    depth = np.array([[np.nan, 1.0, np.nan, np.nan, 2.0, np.nan],
+                      [5.0, np.nan, 6.0, np.nan, np.nan, np.nan]], np.float32)
+    frame = Frame(depth_m=depth, intrinsics=CameraIntrinsics(6, 2, 5.0, 5.0, 2.5, 0.5))
+    np.testing.assert_array_equal(perturb.filled_from_left(frame).depth_m,
+                                  [[np.nan, 1, 1, 1, 2, 2], [5, 5, 6, 6, 6, 6]])
+
+
+def test_noise_holes_and_range_are_seeded_and_do_what_they_say():
+    frame = floor_frame(pitched_down(30.0))
+    valid = np.isfinite(frame.depth_m)
+    a = perturb.with_axial_noise(frame, 0.01, np.random.default_rng(3))
+    b = perturb.with_axial_noise(frame, 0.01, np.random.default_rng(3))
+    assert np.array_equal(a.depth_m, b.depth_m, equal_nan=True)
+    z = frame.depth_m[valid]
+    residual = (a.depth_m[valid] - z) / (0.01 * z * z)
+    assert 0.95 < residual.std() < 1.05 and abs(residual.mean()) < 0.05
+    holes = perturb.with_dropout_blobs(frame, 0.12, 8, np.random.default_rng(3))
+    lost = valid & np.isnan(holes.depth_m)
+    assert 0.10 < lost.sum() / valid.sum() < 0.14
+    near = perturb.range_limited(frame, 2.5)
+    assert np.nanmax(near.depth_m) <= 2.5 and np.isfinite(near.depth_m).sum() < valid.sum()
+    assert perturb.without_gravity(frame).gravity is None
+
+
+@pytest.mark.parametrize("name", ["roll 20 deg", "roll 10 deg, no IMU", "mirror",
+                                  "decimation 2"])
+def test_geometric_detector_holds_on_a_perturbed_flight(name):
+    """Benchmark frame 0 (seed 2026): 4 steps up from 0.46 m, 17.7 cm risers. Rolled 20 deg,
+    rolled 10 deg without IMU, mirrored or decimated, it still gives 4 steps up, the riser
+    within 1 cm, the first step within 3 cm and the heading within 1.5 deg (mirrored: its
+    sign changed)."""
+    sim = generate.render_frame(2026, 0, "mixed")
+    frame = perturb.PERTURBATIONS[name](sim.frame, np.random.default_rng([0, 0]))
+    truth = perturb.mirror_truth(sim.truth) if name == "mirror" else sim.truth
+    report = GeometricDetector().detect(frame)
+    assert report.label == truth.label == "up"
+    assert report.stairs.num_steps == truth.stairs.num_steps == 4
+    assert report.stairs.riser_height_m == pytest.approx(truth.stairs.riser_height_m, abs=0.01)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        truth.stairs.first_step.distance_m, abs=0.03)
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        truth.stairs.first_step.heading_deg, abs=1.5)
