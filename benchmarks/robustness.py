@@ -57,7 +57,7 @@ def main(argv=None) -> None:
     parser.add_argument("--data", required=True, help="simulator folder (truth beside depth)")
     parser.add_argument("--method", default="geometric")
     parser.add_argument("--limit", type=int, help="the first N frames only")
-    parser.add_argument("--only", help="comma-separated perturbation names (default: all)")
+    parser.add_argument("--only", help="perturbation names, comma-separated (default: all)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--jobs", type=int, default=1)
     args = parser.parse_args(argv)

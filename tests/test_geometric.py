@@ -599,10 +599,12 @@ def test_grazing_floor_beyond_a_far_kerb_makes_no_nosings():
 
 def _assert_far_drop_off(index: int) -> None:
     """Benchmark frame ``index`` (seed 2026) is down, one step near its distance (the
-    frayed end is seen short of it), dropping at least the rise."""
+    frayed end is seen short of it), dropping at least the rise; the drop-off's seen
+    length is given, not as the stair's width."""
     sim, report = detect_rendered(2026, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == 1
+    assert report.stairs.width_m is None and report.extra["drop_width_m"] >= 0.1
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.25)
     assert report.extra["drop_at_least_m"] >= sim.truth.stairs.riser_height_m

@@ -109,7 +109,7 @@ def test_noise_holes_and_range_are_seeded_and_do_what_they_say():
     assert perturb.without_gravity(frame).gravity is None
 
 
-@pytest.mark.parametrize("name", ["roll 20 deg", "roll 10 deg, no IMU", "mirror",
+@pytest.mark.parametrize("name", ["roll 20 deg", "roll 10 deg + no IMU", "mirror",
                                   "decimation 2"])
 def test_geometric_detector_holds_on_a_perturbed_flight(name):
     """Benchmark frame 0 (seed 2026): 4 steps up from 0.46 m, 17.7 cm risers. Rolled 20 deg,

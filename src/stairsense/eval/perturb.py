@@ -162,7 +162,7 @@ PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "roll 20 deg": lambda f, rng: rolled(f, 20.0 if rng.random() < 0.5 else -20.0),
     "mirror": lambda f, rng: mirrored(f),
     "no IMU": lambda f, rng: without_gravity(f),
-    "roll 10 deg, no IMU": lambda f, rng: without_gravity(
+    "roll 10 deg + no IMU": lambda f, rng: without_gravity(
         rolled(f, 10.0 if rng.random() < 0.5 else -10.0)),
     "decimation 2": lambda f, rng: decimated(f, 2),
     "noise + 0.25 % z^2": lambda f, rng: with_axial_noise(f, 0.0025, rng),

@@ -48,7 +48,9 @@ floor is found):
    each edge where its surface ends (half a grid row past the last point on it). A lone
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
-   with no riser and ``extra["drop_at_least_m"]``. The flight is followed past its last
+   with no riser, no width (``extra["drop_width_m"]``: the drop-off edge's seen length,
+   which runs on past the flight around a stairwell) and ``extra["drop_at_least_m"]``.
+   The flight is followed past its last
    nosing as in 5 (each strip must end in a drop: where points lie beyond it but hardly
    any a rise lower, it is the floor at the flight's foot). A nosing beyond the
    first seen in fewer than ``min_extension_points`` points ends the hypothesis there
@@ -1705,12 +1707,15 @@ class GeometricDetector:
         extra = {"hypothesis": model["hypothesis"]}
         if drop is not None:
             # A drop-off of unknown rise: the edge alone, and how deep the drop is at least.
-            stairs = StairModel(direction=direction, num_steps=1, width_m=float(widths[0]),
+            # Its seen length is no stair's width: the floor's edge around a stairwell or
+            # along a gallery runs on past the flight (metres where the flight is one).
+            stairs = StairModel(direction=direction, num_steps=1,
                                 first_step=FirstStep(distance_m=float(edges[0].distance_m),
                                                      heading_deg=heading))
             confidence = self._calibrated(_evidence(1, None, None, edges))
             edge_z = [0.0]
             extra["drop_at_least_m"] = round(drop, 3)
+            extra["drop_width_m"] = round(float(widths[0]), 3)
         else:
             sign = 1.0 if direction == "up" else -1.0
             steps = [Step(index=i + 1, rise_m=sign * float(rises[i]),
