@@ -12,7 +12,7 @@ import pytest
 from stairsense.geometry import depth_to_points, rotation_from_pitch_roll
 from stairsense.io import load_frame, read_depth
 from stairsense.methods import GeometricDetector, get_detector
-from stairsense.methods.geometric import _densest, _densest_per_group
+from stairsense.methods.geometric import _densest, _densest_per_group, _flight_width_m
 from stairsense.sim import generate, scenes
 from stairsense.sim.render import CameraPose, Renderer
 from stairsense.sim.sensor import D435Sensor, IdealSensor
@@ -1211,3 +1211,13 @@ def test_low_power_424x240_frames_are_detected():
     assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
     assert report.stairs.first_step.distance_m == pytest.approx(
         truth.first_step.distance_m, abs=0.05)
+
+
+def test_flight_width_leaves_out_an_edge_widened_alone_and_a_drop_off():
+    """The widest edge, but for one more than twice the others' median (a wall beside one
+    riser) among three or more; descending, the floor's drop-off is not the flight's."""
+    assert _flight_width_m([6.3, 1.71, 1.58, 1.44], "up") == 1.71
+    assert _flight_width_m([1.2, 0.9, 1.1], "up") == 1.2  # partly out of view: the widest
+    assert _flight_width_m([0.6, 4.2], "up") == 4.2  # two edges: no median to judge by
+    assert _flight_width_m([9.0, 1.2, 1.1], "down") == 1.2
+    assert _flight_width_m([9.0], "down") == 9.0

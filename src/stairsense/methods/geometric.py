@@ -1728,9 +1728,7 @@ class GeometricDetector:
                 tread_depth_m=None if run is None else float(run),
                 tread_depth_std_m=None if run_se is None else float(
                     widened_std(run_se, self.run_std_scale, self.run_std_floor_m)),
-                # The floor's drop-off can run on past a descending flight (a gallery's
-                # edge): the edges below it give the flight's width.
-                width_m=float(max(widths[1:] if direction == "down" and n >= 2 else widths)),
+                width_m=_flight_width_m(widths, direction),
                 first_step=FirstStep(distance_m=float(edges[0].distance_m), heading_deg=heading,
                                      rise_m=steps[0].rise_m),
                 steps=steps)
@@ -2514,6 +2512,19 @@ def _median_se(x: np.ndarray) -> tuple[float, float]:
     """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
     sensor noise correlated along image rows)."""
     return _median(x), 1.25 * float(np.std(x)) / np.sqrt(len(x))
+
+
+def _flight_width_m(widths: list[float], direction: str) -> float:
+    """A flight's width (m) from its edges' seen ``widths`` (m, in travel order): the
+    widest (wide flights close by run out of the view, obstacles hide parts of edges),
+    among three or more of the edges within twice their median (a wall or a floor beyond
+    at one edge's distance widens that edge alone). Descending, the floor's drop-off (the
+    first edge) is left out where more are seen: it can run on past the flight (a
+    gallery's edge)."""
+    w = np.asarray(widths[1:] if direction == "down" and len(widths) >= 2 else widths)
+    if len(w) >= 3:
+        w = w[w <= 2.0 * np.median(w)]
+    return float(w.max())
 
 
 def _lateral_range(t: np.ndarray) -> tuple[float, float]:
