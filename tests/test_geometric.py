@@ -1221,3 +1221,13 @@ def test_flight_width_leaves_out_an_edge_widened_alone_and_a_drop_off():
     assert _flight_width_m([0.6, 4.2], "up") == 4.2  # two edges: no median to judge by
     assert _flight_width_m([9.0, 1.2, 1.1], "down") == 1.2
     assert _flight_width_m([9.0], "down") == 9.0
+
+
+def test_an_edge_that_falls_along_a_ramp_is_no_drop_off():
+    """Negatives frame 259 (seed 99): the camera stands on a walkway 0.51 m high whose ramp
+    falls away at 4.9 deg, obliquely (heading -30 deg). Where the walkway meets the ramp
+    the range jumps, but the edge's height falls along it by 4 deg: no floor's drop-off,
+    which is level (it passed for two steps down)."""
+    sim, report = detect_rendered(99, 259, "negatives")
+    assert sim.truth.extra["truth"]["family"] == "ramp"
+    assert report.label == "none"

@@ -45,7 +45,10 @@ floor is found):
 6. **Nosings hypothesis** (descending). Every nosing is an occluding edge where the range
    jumps away; the near sides of the jumps pile up at 0, -R, -2R, ... below the floor,
    found by a comb over R (:func:`_nosing_comb`), the floor's drop-off the nearest line,
-   each edge where its surface ends (half a grid row past the last point on it). A lone
+   each edge where its surface ends (half a grid row past the last point on it). Within
+   3 m the drop-off must lie level along its length (:func:`_level_edge`: where a walkway
+   meets a ramp that falls away obliquely, the range jumps along an edge that falls with
+   the ramp). A lone
    drop-off takes its rise from what its jumps land on; where they land deeper than a step
    (from afar the rays over the edge miss the lower treads) it is reported as a drop-off
    with no riser, no width (``extra["drop_width_m"]``: the drop-off edge's seen length,
@@ -164,6 +167,7 @@ SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # in the rest).
 RISER_CORE = (0.15, 0.85)
 LOOSE_JUMP_RANGE_M = 3.0  # nosing jumps short of 10 % of the range count up to here
+LEVEL_EDGE_SLOPE = float(np.tan(np.radians(2.0)))  # see _level_edge
 # Non-flat points in one floor cell spanning more height than three risers (with noise)
 # belong to a wall, a post or a person, not to a riser.
 TALL_CELL_M = 0.1
@@ -953,6 +957,8 @@ class GeometricDetector:
                 nosing_levels.append(Level(*_median_se(z), len(z)))
             mine = lab == k
             at = edge_xy[mine] @ travel
+            if k == 0 and not _level_edge(g[keep] @ side, p[mine, 2][keep], at[keep]):
+                break
             # Holes in a tread make jumps too, landing on the tread again short of its
             # edge, and pull the line's window nearer: the edge is where the jumps land a
             # step or more below, from that window to 0.3 m beyond it.
@@ -2512,6 +2518,17 @@ def _median_se(x: np.ndarray) -> tuple[float, float]:
     """The median of ``x`` and its standard error, 1.25 std / sqrt(n) (the 1.25 for the
     sensor noise correlated along image rows)."""
     return _median(x), 1.25 * float(np.std(x)) / np.sqrt(len(x))
+
+
+def _level_edge(t: np.ndarray, z: np.ndarray, s: np.ndarray) -> bool:
+    """Whether the points of an edge (lateral positions ``t``, heights ``z``, distances
+    ``s``, m) lie level along it: the slope of z on t within tan(2 deg) (the residual
+    tilt) and three of its standard errors (doubled: row-averaged heights are
+    correlated). Judged within LOOSE_JUMP_RANGE_M only: farther, noise sets the slope."""
+    if len(t) < 5 or _median(s) > LOOSE_JUMP_RANGE_M or np.ptp(t) < 0.2:
+        return True
+    (slope, _), cov = np.polyfit(t, z, 1, cov=True)
+    return abs(slope) <= LEVEL_EDGE_SLOPE + 6.0 * float(np.sqrt(cov[0, 0]))
 
 
 def _flight_width_m(widths: list[float], direction: str) -> float:
