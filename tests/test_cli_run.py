@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from stairsense.cli import main
+from stairsense.cli.run import sigint_deferred
 from stairsense.io.sources import FileSource, is_frame_file, open_source
 
 
@@ -115,6 +116,22 @@ def test_ctrl_c_stops_cleanly(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] and summary["frames"] == len(lines)
     assert "(interrupted)" in err
+
+
+def test_ctrl_c_is_held_back_until_every_sink_has_the_frame():
+    """A SIGINT while a frame goes to the sinks is raised only once the block is done (it
+    had come between the reports file and the summary, which then counted one frame
+    less than the file held)."""
+    done = []
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt), sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # a signal not held back has arrived by now
+            done.append("every sink")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert done == ["every sink"]
 
 
 def test_overlay_video_and_pictures(tmp_path, capsys):

@@ -23,7 +23,10 @@ recording (:mod:`stairsense.io.rerun_rrd`).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -159,6 +162,24 @@ def status_line(desc: str, count: int, elapsed_s: float, report) -> str:
     return f"{desc}: {count} frames, {count / max(elapsed_s, 1e-9):.1f} frames/s, latest {latest}"
 
 
+@contextlib.contextmanager
+def sigint_deferred():
+    """Ctrl-C held back while the block runs and handled as it ends (in the main thread,
+    where Python handles signals): every sink then gets a frame's report or none, so that
+    the reports written and the summary's count agree."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, _: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught and callable(previous):
+        previous(signal.SIGINT, None)  # Python's own handler raises KeyboardInterrupt
+
+
 def process(detector, frames, sinks, total: int | None, desc: str,
             progress: bool) -> tuple[bool, float]:
     """Detect on every frame of ``frames`` and give each report to every sink, in frame
@@ -174,9 +195,10 @@ def process(detector, frames, sinks, total: int | None, desc: str,
                   disable=not progress) as bar:
             for frame in frames:
                 report = detector.detect(frame)
-                for sink in sinks:
-                    sink.write(frame, report)
-                count += 1
+                with sigint_deferred():
+                    for sink in sinks:
+                        sink.write(frame, report)
+                    count += 1
                 bar.update(1)
                 now = time.perf_counter()
                 if total is None and not progress and now >= next_status:
