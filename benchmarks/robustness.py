@@ -22,7 +22,7 @@ import numpy as np
 from stairsense.cli._common import build_detectors
 from stairsense.eval.dataset import find_samples, load_sample
 from stairsense.eval.metrics import evaluate
-from stairsense.eval.perturb import PERTURBATIONS, mirror_truth
+from stairsense.eval.perturb import PERTURBATIONS, perturbed
 from stairsense.eval.tables import markdown_table, number, percent
 
 _state: dict = {}
@@ -35,10 +35,7 @@ def _start(method: str, samples: list, seed: int) -> None:
 def _run(job: tuple[str, int]):
     name, index = job
     frame, truth = load_sample(_state["samples"][index], index)
-    rng = np.random.default_rng([_state["seed"], index])
-    frame = PERTURBATIONS[name](frame, rng)
-    if name == "mirror":
-        truth = mirror_truth(truth)
+    frame, truth = perturbed(name, frame, truth, np.random.default_rng([_state["seed"], index]))
     return name, _state["detector"].detect(frame), truth
 
 

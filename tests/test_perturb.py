@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from stairsense.eval import perturb
+from stairsense.geometry import pixel_rays
 from stairsense.methods import GeometricDetector
 from stairsense.sim import generate
 from stairsense.types import CameraIntrinsics, Frame
@@ -17,9 +18,7 @@ K = CameraIntrinsics(width=160, height=120, fx=110.0, fy=100.0, cx=83.3, cy=57.6
 def floor_depth(k: CameraIntrinsics, gravity, height_m: float = 1.2) -> np.ndarray:
     """(H, W) z-depth of a floor ``height_m`` below a camera whose down is ``gravity``
     (camera frame), NaN where the ray misses it or meets it beyond 8 m."""
-    u, v = np.meshgrid(np.arange(k.width), np.arange(k.height))
-    rays = np.stack([(u - k.cx) / k.fx, (v - k.cy) / k.fy, np.ones_like(u, float)], axis=-1)
-    down = rays @ np.asarray(gravity, float)
+    down = pixel_rays(k).astype(float) @ np.asarray(gravity, float)
     z = np.where(down > 1e-6, height_m / np.maximum(down, 1e-6), np.nan)
     return np.where(z < 8.0, z, np.nan).astype(np.float32)
 
@@ -51,8 +50,9 @@ def test_rolled_frame_is_the_floor_seen_by_the_rolled_camera():
     # Nearest-pixel lookups: a floor's depth changes by a few % from one pixel to the next.
     rel = np.abs(out.depth_m[both] - expected[both]) / expected[both]
     assert np.median(rel) < 0.01 and rel.max() < 0.08
-    # Rays that leave the old image are invalid, not filled.
-    assert np.isnan(out.depth_m[0, 0]) or np.isnan(out.depth_m[-1, -1])
+    # The bottom corners' rays came from outside the old image (left of it, below it):
+    # invalid there, though the turned camera sees the floor.
+    assert np.isfinite(expected[-1, [0, -1]]).all() and np.isnan(out.depth_m[-1, [0, -1]]).all()
 
 
 def test_mirrored_frame_is_the_mirrored_floor_and_mirrors_back():
@@ -117,8 +117,7 @@ def test_geometric_detector_holds_on_a_perturbed_flight(name):
     within 1 cm, the first step within 3 cm and the heading within 1.5 deg (mirrored: its
     sign changed)."""
     sim = generate.render_frame(2026, 0, "mixed")
-    frame = perturb.PERTURBATIONS[name](sim.frame, np.random.default_rng([0, 0]))
-    truth = perturb.mirror_truth(sim.truth) if name == "mirror" else sim.truth
+    frame, truth = perturb.perturbed(name, sim.frame, sim.truth, np.random.default_rng([0, 0]))
     report = GeometricDetector().detect(frame)
     assert report.label == truth.label == "up"
     assert report.stairs.num_steps == truth.stairs.num_steps == 4

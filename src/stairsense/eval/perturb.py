@@ -15,11 +15,12 @@ the function says how it changes (:func:`mirror_truth`).
 - :func:`range_limited`: depth beyond a range invalid (a shorter-range sensor).
 
 :data:`PERTURBATIONS` names each with its parameters, as ``benchmarks/robustness.py`` runs
-them.
+them; :func:`perturbed` applies one to a frame and its true report.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -27,6 +28,7 @@ import cv2
 import numpy as np
 
 from stairsense.errors import InputError
+from stairsense.geometry import normalized_coordinates
 from stairsense.types import CameraIntrinsics, Frame, StairReport
 
 
@@ -58,10 +60,9 @@ def rolled(frame: Frame, roll_deg: float) -> Frame:
     depth, k = _organized(frame)
     a = np.radians(roll_deg)
     c, s = np.cos(a), np.sin(a)
-    # New camera axes in the old: x' = c x + s y, y' = -s x + c y (a turn about z).
-    u, v = np.meshgrid(np.arange(k.width, dtype=np.float32), np.arange(k.height, dtype=np.float32))
-    x, y = (u - k.cx) / k.fx, (v - k.cy) / k.fy
-    x_old, y_old = c * x - s * y, s * x + c * y
+    x, y = normalized_coordinates(k)
+    x, y = x[None, :], y[:, None]
+    x_old, y_old = c * x - s * y, s * x + c * y  # the turn undone: where each ray was
     map_u = (k.cx + k.fx * x_old).astype(np.float32)
     map_v = (k.cy + k.fy * y_old).astype(np.float32)
     out = cv2.remap(depth, map_u, map_v, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT,
@@ -104,15 +105,9 @@ def decimated(frame: Frame, factor: int = 2) -> Frame:
     h, w = k.height // factor, k.width // factor
     blocks = depth[:h * factor, :w * factor].reshape(h, factor, w, factor).transpose(0, 2, 1, 3)
     blocks = blocks.reshape(h, w, factor * factor)
-    valid = np.isfinite(blocks)
-    out = np.full((h, w), np.nan, dtype=np.float32)
-    any_valid = valid.any(axis=2)
-    # Median of the valid ones: sort with invalid last, take the middle of the valid count.
-    ordered = np.sort(np.where(valid, blocks, np.inf), axis=2)
-    n = valid.sum(axis=2)
-    lo = np.take_along_axis(ordered, np.maximum((n - 1) // 2, 0)[..., None], axis=2)[..., 0]
-    hi = np.take_along_axis(ordered, np.maximum(n // 2, 0)[..., None], axis=2)[..., 0]
-    out[any_valid] = 0.5 * (lo[any_valid] + hi[any_valid])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # blocks without a valid pixel
+        out = np.nanmedian(blocks, axis=2)
     intrinsics = replace(k, width=w, height=h, fx=k.fx / factor, fy=k.fy / factor,
                          cx=(k.cx + 0.5) / factor - 0.5, cy=(k.cy + 0.5) / factor - 0.5)
     return _with(frame, out, intrinsics)
@@ -154,8 +149,8 @@ def range_limited(frame: Frame, max_range_m: float) -> Frame:
     return _with(frame, np.where(depth <= max_range_m, depth, np.float32(np.nan)))
 
 
-#: Name -> f(frame, rng) of each perturbation ``benchmarks/robustness.py`` runs; the truth
-#: of ``mirror`` is :func:`mirror_truth`'s.
+#: Name -> f(frame, rng) of each perturbation ``benchmarks/robustness.py`` runs (with the
+#: truth as :func:`perturbed` changes it).
 PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "none": lambda f, rng: f,
     "roll 10 deg": lambda f, rng: rolled(f, 10.0 if rng.random() < 0.5 else -10.0),
@@ -170,3 +165,10 @@ PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "range 4 m": lambda f, rng: range_limited(f, 4.0),
     "hole filling (left)": lambda f, rng: filled_from_left(f),
 }
+
+
+def perturbed(name: str, frame: Frame, truth: StairReport, rng: np.random.Generator
+              ) -> tuple[Frame, StairReport]:
+    """The frame under perturbation ``name`` of :data:`PERTURBATIONS` and its true report
+    (mirrored headings for ``"mirror"``, else unchanged)."""
+    return PERTURBATIONS[name](frame, rng), mirror_truth(truth) if name == "mirror" else truth

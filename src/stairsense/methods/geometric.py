@@ -949,15 +949,16 @@ class GeometricDetector:
         for k, (g, keep) in zip(chain, zip(groups, inliers)):
             if keep.sum() < self.min_edge_points:
                 break
-            lateral = _lateral_range(g[keep] @ side)
+            t = g[keep] @ side
+            lateral = _lateral_range(t)
             if lateral[1] - lateral[0] < 0.1:
                 break
-            if k > 0:
-                z = p[lab == k, 2][keep]
-                nosing_levels.append(Level(*_median_se(z), len(z)))
             mine = lab == k
+            z = p[mine, 2][keep]
+            if k > 0:
+                nosing_levels.append(Level(*_median_se(z), len(z)))
             at = edge_xy[mine] @ travel
-            if k == 0 and not _level_edge(g[keep] @ side, p[mine, 2][keep], at[keep]):
+            if k == 0 and not _level_edge(t, z, at[keep]):
                 break
             # Holes in a tread make jumps too, landing on the tread again short of its
             # edge, and pull the line's window nearer: the edge is where the jumps land a
@@ -1356,11 +1357,11 @@ class GeometricDetector:
         for j, (group, s) in enumerate(zip(groups, s_groups)):
             # The tooth centred on its points, by up to 2 cm: the comb is on a 1 cm grid,
             # its run common to all teeth.
-            at = s0 + j * run
+            at = tooth = s0 + j * run
             for _ in range(2):
                 near = s[np.abs(s - at) <= 0.04]
                 if len(near):
-                    at = float(np.clip(_median(near), s0 + j * run - 0.02, s0 + j * run + 0.02))
+                    at = float(np.clip(_median(near), tooth - 0.02, tooth + 0.02))
             keep = np.abs(s - at) <= 0.04
             beside = max(np.count_nonzero(np.abs(s - (at + d)) <= 0.04)
                          for d in (-0.5 * run, 0.5 * run))
