@@ -661,6 +661,20 @@ def test_open_risers_are_followed_by_their_treads(seed, index):
                                                         abs=0.015)
 
 
+def test_an_open_riser_tread_end_is_taken_a_run_on():
+    """Benchmark frame 412 (seed 2026): 6 steps up with open risers from a camera 1.5 m
+    high. Through the gap under the third tread's nosing the tread beyond shows, so its
+    level's end lies twice in the points, 2.32 m and 2.52 m away, the farther more densely.
+    The one a run on from the two edges before is the edge: every step counted (3 before,
+    its third edge taken at the fourth's place), each within 6 cm."""
+    sim, report = detect_rendered(2026, 412)
+    assert sim.truth.extra["truth"]["build"]["closed_risers"] is False
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 6
+    for found, true in zip(report.stairs.steps, sim.truth.stairs.steps):
+        assert found.edge_distance_m == pytest.approx(true.edge_distance_m, abs=0.06)
+
+
 @pytest.mark.parametrize("index", [151, 160, 251])
 def test_imu_gravity_off_by_a_degree_is_corrected_by_the_floor(index):
     """Benchmark scenes (seed 2026) rendered with exact depth, whose IMU gravity is 0.6,

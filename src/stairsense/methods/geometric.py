@@ -723,6 +723,14 @@ class GeometricDetector:
                 if len(found) >= 2 and not landed:
                     windows.append((windows[0][1],
                                     base + self.max_run_m * (gap - 1) + self.max_landing_m))
+                    # Through open risers a level's end shows twice, at its nosing and
+                    # where the floor below shows beyond: the one a run on comes first.
+                    runs = [(found[j].distance_m - found[i].distance_m) / (j - i)
+                            for i, j in itertools.pairwise(sorted(found))]
+                    run = _median(np.array(runs))
+                    if self.min_winder_run_m <= run <= self.max_run_m:
+                        ahead = base + run * gap
+                        windows.insert(0, (ahead - 0.3 * run, ahead + 0.3 * run))
                 for lo, hi in windows:
                     window = (s_all > lo) & (s_all < hi)
                     if window.sum() >= self.min_edge_points:
