@@ -3,11 +3,14 @@ the geometric detector on perturbed frames of a rendered flight."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from stairsense.eval import perturb
 from stairsense.geometry import pixel_rays
+from stairsense.io.realsense import post_processed
 from stairsense.methods import GeometricDetector
 from stairsense.sim import generate
 from stairsense.types import CameraIntrinsics, Frame
@@ -67,29 +70,60 @@ def test_mirrored_frame_is_the_mirrored_floor_and_mirrors_back():
     assert back.intrinsics == frame.intrinsics
 
 
-def test_decimated_frame_halves_the_camera_and_takes_block_medians():
+def test_decimation_through_librealsense_halves_the_camera_and_takes_block_medians():
+    """librealsense's decimation filter (run by the SDK on a software device): the image
+    and the focal lengths halve, and so does the principal point (the SDK's convention, a
+    quarter of a pixel off the 2x2 blocks' centres). The depth is the floor's as seen
+    through the blocks' centres, within 3 % (of four values the SDK takes the lower
+    middle one: a nearer row's). A block with one valid pixel takes it, one with none
+    stays invalid, one with three takes their median."""
     frame = floor_frame(pitched_down(30.0))
-    out = perturb.decimated(frame, 2)
+    out = perturb.PERTURBATIONS["decimation 2"](frame, np.random.default_rng(0))
     k = out.intrinsics
-    assert (k.width, k.height, k.fx, k.fy) == (80, 60, 55.0, 50.0)
-    assert (k.cx, k.cy) == (pytest.approx(41.4), pytest.approx(28.55))
-    both = np.isfinite(out.depth_m)
-    expected = floor_depth(k, out.gravity)
-    np.testing.assert_allclose(out.depth_m[both], expected[both], rtol=0.01)
-    # A block with one valid pixel takes it; with none stays invalid.
-    depth = np.full((4, 4), np.nan, np.float32)
-    depth[0, 1], depth[2:, 2:] = 3.0, [[1.0, 2.0], [4.0, np.nan]]
-    small = Frame(depth_m=depth, intrinsics=CameraIntrinsics(4, 4, 5.0, 5.0, 1.5, 1.5))
-    np.testing.assert_array_equal(perturb.decimated(small, 2).depth_m,
-                                  [[3.0, np.nan], [np.nan, 2.0]])
+    assert (k.width, k.height) == (80, 60)
+    assert (k.fx, k.fy, k.cx, k.cy) == pytest.approx((55.0, 50.0, K.cx / 2, K.cy / 2), abs=1e-4)
+    centred = replace(k, cx=(K.cx + 0.5) / 2 - 0.5, cy=(K.cy + 0.5) / 2 - 0.5)
+    expected = floor_depth(centred, out.gravity)
+    both = np.isfinite(out.depth_m) & np.isfinite(expected)
+    assert both.mean() > 0.5
+    ratio = out.depth_m[both] / expected[both]
+    assert 0.97 < ratio.min() and ratio.max() <= 1.0 + 1e-3
+    depth = np.full((8, 8), np.nan, np.float32)
+    depth[0, 1], depth[2:4, 2:4] = 3.0, [[1.0, 2.0], [4.0, np.nan]]
+    small = Frame(depth_m=depth, intrinsics=CameraIntrinsics(8, 8, 5.0, 5.0, 3.5, 3.5))
+    np.testing.assert_allclose(post_processed(small, ("decimation",)).depth_m[:2, :2],
+                               [[3.0, np.nan], [np.nan, 2.0]], atol=1e-6)
 
 
-def test_hole_filling_from_left_takes_the_last_valid_value_in_the_row():
-    depth = np.array([[np.nan, 1.0, np.nan, np.nan, 2.0, np.nan],
-                      [5.0, np.nan, 6.0, np.nan, np.nan, np.nan]], np.float32)
-    frame = Frame(depth_m=depth, intrinsics=CameraIntrinsics(6, 2, 5.0, 5.0, 2.5, 0.5))
-    np.testing.assert_array_equal(perturb.filled_from_left(frame).depth_m,
-                                  [[np.nan, 1, 1, 1, 2, 2], [5, 5, 6, 6, 6, 6]])
+def test_spatial_filter_smooths_a_surface_and_keeps_a_step():
+    """librealsense's edge-preserving spatial filter (on disparity, as the RealSense Viewer
+    runs it) before a D435-like camera: a noisy wall's depth residual shrinks by more than
+    half, and a step from 2 to 2.5 m (2 px of disparity, over the filter's threshold)
+    stays sharp: no pixel pulled more than 2 cm towards the other side."""
+    rng = np.random.default_rng(5)
+    depth = np.full((60, 80), 2.0, np.float32)
+    depth[:, 40:] = 2.5
+    noisy = depth + rng.normal(0.0, 0.004, depth.shape).astype(np.float32)
+    frame = Frame(depth_m=noisy, intrinsics=CameraIntrinsics(80, 60, 400.0, 400.0, 39.5, 29.5))
+    out = perturb.PERTURBATIONS["spatial filter"](frame, rng).depth_m
+    assert out.shape == depth.shape and np.isfinite(out).all()
+    inner = np.s_[5:-5, 5:35]
+    assert np.std(out[inner] - depth[inner]) < 0.5 * np.std(noisy[inner] - depth[inner])
+    assert np.abs(out - depth).max() < 0.02
+
+
+def test_hole_filling_takes_the_farthest_valid_neighbour():
+    """librealsense's hole-filling filter with its default mode (farthest from around): a
+    hole between a near and a far surface takes the far one's depth; nothing stays
+    invalid where a valid pixel is near."""
+    depth = np.full((6, 8), 1.0, np.float32)
+    depth[:, 4:] = 3.0
+    depth[2:4, 3:5] = np.nan
+    frame = Frame(depth_m=depth, intrinsics=CameraIntrinsics(8, 6, 5.0, 5.0, 3.5, 2.5))
+    out = perturb.PERTURBATIONS["hole filling"](frame, np.random.default_rng(0)).depth_m
+    assert np.isfinite(out).all()
+    np.testing.assert_allclose(out[2:4, 4], 3.0, atol=1e-3)
+    np.testing.assert_allclose(out[~np.isnan(depth)], depth[~np.isnan(depth)], atol=1e-3)
 
 
 def test_noise_holes_and_range_are_seeded_and_do_what_they_say():

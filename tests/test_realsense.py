@@ -5,6 +5,7 @@ librealsense 2.59 records from a software device in the test."""
 
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +15,7 @@ rs = pytest.importorskip("pyrealsense2")
 
 from stairsense.cli import main
 from stairsense.io import load_frame
-from stairsense.io.realsense import RealSenseSource
+from stairsense.io.realsense import RealSenseSource, post_processed, software_depth_sensor
 
 
 def write_realsense_bag(path, frames):
@@ -87,18 +88,7 @@ def record_db3(path, frames, imu: bool = True):
     frame's gravity where it has one) recorded by librealsense from a software device."""
     first = frames[0].intrinsics
     device = rs.software_device()
-    sensor = device.add_sensor("Stereo Module")
-    intrinsics = rs.intrinsics()
-    intrinsics.width, intrinsics.height = first.width, first.height
-    intrinsics.fx, intrinsics.fy, intrinsics.ppx, intrinsics.ppy = (first.fx, first.fy,
-                                                                    first.cx, first.cy)
-    intrinsics.model, intrinsics.coeffs = rs.distortion.none, [0.0] * 5
-    stream = rs.video_stream()
-    stream.type, stream.index, stream.uid, stream.fps = rs.stream.depth, 0, 0, 30
-    stream.width, stream.height, stream.bpp, stream.fmt = first.width, first.height, 2, rs.format.z16
-    stream.intrinsics = intrinsics
-    profile = sensor.add_video_stream(stream)
-    sensor.add_read_only_option(rs.option.depth_units, 0.001)
+    sensor, profile = software_depth_sensor(rs, device, replace(first, depth_scale=0.001))
     sensors = [(sensor, profile)]
     if imu:
         motion = device.add_sensor("Motion Module")
@@ -169,6 +159,25 @@ def test_recording_plays_back_with_its_depth_and_intrinsics(tmp_path, frames):
         if got.gravity is not None:  # an accelerometer sample of the recording, sign right
             assert min(np.abs(got.gravity - g).max() for g in gravities) < 1e-5
     assert any(f.gravity is not None for f in read)
+
+
+def test_recording_filters_are_the_sdks_post_processing(tmp_path, frames):
+    """A recording played back with decimation and the spatial filter gives, frame by
+    frame, what post_processed gives on the recorded depth: the same librealsense chain
+    (the spatial filter on disparity); the decimated camera is half the recorded one."""
+    same_size = [f for f in frames if f.intrinsics.shape == frames[0].intrinsics.shape][:3]
+    db3 = record_db3(tmp_path / "walk.db3", same_size, imu=False)
+    chain = ("decimation", "spatial")
+    played = list(RealSenseSource(recording=db3, filters=chain))
+    recorded = list(RealSenseSource(recording=db3))
+    assert len(played) == len(recorded) == len(same_size)
+    for got, raw in zip(played, recorded):
+        want = post_processed(raw, chain)
+        assert got.intrinsics.shape == want.intrinsics.shape == (raw.intrinsics.height // 2,
+                                                                 raw.intrinsics.width // 2)
+        assert got.intrinsics.fx == pytest.approx(raw.intrinsics.fx / 2, rel=1e-5)
+        np.testing.assert_allclose(got.depth_m, want.depth_m, atol=1e-6, equal_nan=True)
+        assert 0.002 < np.nanmean(np.abs(want.depth_m - post_processed(raw, ("decimation",)).depth_m))
 
 
 def test_run_on_a_recording_and_bad_recordings(tmp_path, frames, capsys):

@@ -82,7 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "recommended depth mode)")
     parser.add_argument("--rs-filters", default="", metavar="NAME[,NAME...]",
                         help="RealSense post-processing on the depth: decimation, spatial, "
-                             "temporal, hole-filling (default none)")
+                             "temporal, hole-filling (default none; hole filling invents "
+                             "surfaces beyond the floor's end, false drop-offs: leave it off)")
     parser.add_argument("--no-color", action="store_true",
                         help="live RealSense: no colour stream")
     for name in ("depth", "info", "imu", "color", "cloud"):

@@ -7,12 +7,12 @@ the function says how it changes (:func:`mirror_truth`).
   leans), gravity turned with it; exact for any pinhole.
 - :func:`mirrored`: the scene mirrored left to right (headings change sign).
 - :func:`without_gravity`: no IMU.
-- :func:`decimated`: RealSense's decimation filter (median of each block's valid pixels,
-  intrinsics scaled).
 - :func:`with_axial_noise`: extra white depth noise growing as z^2 (a noisier sensor).
 - :func:`with_dropout_blobs`: holes in blobs over a share of the image.
-- :func:`filled_from_left`: RealSense's hole-filling filter, mode ``fill_from_left``.
 - :func:`range_limited`: depth beyond a range invalid (a shorter-range sensor).
+- librealsense's own post-processing filters, run by the SDK
+  (:func:`stairsense.io.realsense.post_processed`, the ``realsense`` extra): decimation,
+  the edge-preserving spatial filter, hole filling, each with the SDK's defaults.
 
 :data:`PERTURBATIONS` names each with its parameters, as ``benchmarks/robustness.py`` runs
 them; :func:`perturbed` applies one to a frame and its true report.
@@ -20,7 +20,6 @@ them; :func:`perturbed` applies one to a frame and its true report.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -29,6 +28,7 @@ import numpy as np
 
 from stairsense.errors import InputError
 from stairsense.geometry import normalized_coordinates
+from stairsense.io.realsense import post_processed
 from stairsense.types import CameraIntrinsics, Frame, StairReport
 
 
@@ -97,22 +97,6 @@ def without_gravity(frame: Frame) -> Frame:
     return _with(frame, frame.depth_m, gravity=None)
 
 
-def decimated(frame: Frame, factor: int = 2) -> Frame:
-    """RealSense's decimation filter: each ``factor`` x ``factor`` block becomes the median
-    of its valid pixels (invalid where it has none); the intrinsics scale with the image
-    (pixel centres: ``c' = (c + 0.5) / factor - 0.5``)."""
-    depth, k = _organized(frame)
-    h, w = k.height // factor, k.width // factor
-    blocks = depth[:h * factor, :w * factor].reshape(h, factor, w, factor).transpose(0, 2, 1, 3)
-    blocks = blocks.reshape(h, w, factor * factor)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # blocks without a valid pixel
-        out = np.nanmedian(blocks, axis=2)
-    intrinsics = replace(k, width=w, height=h, fx=k.fx / factor, fy=k.fy / factor,
-                         cx=(k.cx + 0.5) / factor - 0.5, cy=(k.cy + 0.5) / factor - 0.5)
-    return _with(frame, out, intrinsics)
-
-
 def with_axial_noise(frame: Frame, sigma_at_1m_m: float, rng: np.random.Generator) -> Frame:
     """Extra white depth noise of standard deviation ``sigma_at_1m_m * z^2`` (z in m)."""
     depth, _ = _organized(frame)
@@ -131,18 +115,6 @@ def with_dropout_blobs(frame: Frame, share: float, blob_px: int,
     return _with(frame, np.where(field < threshold, np.float32(np.nan), depth))
 
 
-def filled_from_left(frame: Frame) -> Frame:
-    """RealSense's hole-filling filter in mode ``fill_from_left``: each invalid pixel takes
-    the nearest valid value to its left in its row (invalid where there is none)."""
-    depth, _ = _organized(frame)
-    valid = np.isfinite(depth)
-    cols = np.where(valid, np.arange(depth.shape[1])[None, :], -1)
-    last = np.maximum.accumulate(cols, axis=1)
-    rows = np.arange(depth.shape[0])[:, None]
-    out = np.where(last >= 0, depth[rows, np.maximum(last, 0)], np.float32(np.nan))
-    return _with(frame, out)
-
-
 def range_limited(frame: Frame, max_range_m: float) -> Frame:
     """Depth beyond ``max_range_m`` (z) invalid."""
     depth, _ = _organized(frame)
@@ -159,11 +131,12 @@ PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "no IMU": lambda f, rng: without_gravity(f),
     "roll 10 deg + no IMU": lambda f, rng: without_gravity(
         rolled(f, 10.0 if rng.random() < 0.5 else -10.0)),
-    "decimation 2": lambda f, rng: decimated(f, 2),
+    "decimation 2": lambda f, rng: post_processed(f, ("decimation",)),
+    "spatial filter": lambda f, rng: post_processed(f, ("spatial",)),
     "noise + 0.25 % z^2": lambda f, rng: with_axial_noise(f, 0.0025, rng),
     "holes 12 %": lambda f, rng: with_dropout_blobs(f, 0.12, 8, rng),
     "range 4 m": lambda f, rng: range_limited(f, 4.0),
-    "hole filling (left)": lambda f, rng: filled_from_left(f),
+    "hole filling": lambda f, rng: post_processed(f, ("hole-filling",)),
 }
 
 

@@ -7,20 +7,26 @@ recommended 848x480 at 30 fps) or plays a recording back (``recording``: a ``.ba
 RealSense Viewer records, or a ``.db3`` as librealsense 2.59+ records) as fast as it is
 read, with the intrinsics, depth units and IMU the recording holds. The RealSense
 post-processing filters a user expects run on the depth, in librealsense's recommended
-order: ``decimation``, ``spatial``, ``temporal``, ``hole-filling``. Gravity is the opposite
-of the latest accelerometer sample (at rest it reads +g upwards, in the depth optical
-frame on the D435i).
+order: ``decimation``, ``spatial``, ``temporal``, ``hole-filling``, the spatial and temporal
+ones on disparity as the RealSense Viewer runs them (:func:`filter_chain`). Gravity is the
+opposite of the latest accelerometer sample (at rest it reads +g upwards, in the depth
+optical frame on the D435i).
+
+:func:`post_processed` runs the same filters on a depth image that did not come from a
+camera (a rendered one, a file's), carried into librealsense by a software device.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from stairsense._extras import require
 from stairsense.errors import InputError
+from stairsense.geometry.stereo import D435_BASELINE_M
 from stairsense.types import CameraIntrinsics, Frame
 
 FILTERS = ("decimation", "spatial", "temporal", "hole-filling")
@@ -104,17 +110,11 @@ class RealSenseSource:
                 return any(s.is_motion_sensor() for s in device.query_sensors())
         return False
 
-    def _filters(self):
-        rs = self.rs
-        make = {"decimation": rs.decimation_filter, "spatial": rs.spatial_filter,
-                "temporal": rs.temporal_filter, "hole-filling": rs.hole_filling_filter}
-        return [make[name]() for name in FILTERS if name in self.filters]
-
     def __iter__(self) -> Iterator[Frame]:
         rs = self.rs
         pipeline = self._start()
         align = rs.align(rs.stream.depth)
-        filters = self._filters()
+        filters = filter_chain(rs, self.filters)
         wait = WAIT_MS if self.recording is None else PLAYBACK_WAIT_MS
         try:
             yield from self._frames(pipeline, align, filters, wait)
@@ -150,10 +150,8 @@ class RealSenseSource:
     def _frame(self, depth, color, gravity, timestamp_s: float, index: int) -> Frame:
         import cv2
 
-        k = depth.profile.as_video_stream_profile().get_intrinsics()
-        scale = depth.get_units()
-        intrinsics = CameraIntrinsics(k.width, k.height, k.fx, k.fy, k.ppx, k.ppy, scale)
-        depth_m = np.asanyarray(depth.get_data()).astype(np.float32) * np.float32(scale)
+        depth_m, intrinsics = _depth_image(depth)
+        k = intrinsics
         rgb = None
         if color:
             rgb = np.asanyarray(color.get_data())
@@ -167,6 +165,100 @@ class RealSenseSource:
                      color=None if rgb is None else np.ascontiguousarray(rgb, np.uint8),
                      gravity=gravity, timestamp_s=timestamp_s,
                      source=self.name, index=index)
+
+
+def filter_chain(rs, names: Sequence[str]) -> list:
+    """librealsense's post-processing filters ``names`` (of :data:`FILTERS`), each with the
+    SDK's default settings, in its recommended order; the spatial and temporal filters
+    work on disparity (a depth-to-disparity transform before them, its inverse after), as
+    the RealSense Viewer runs them: their thresholds then mean the same at every range."""
+    make = {"decimation": rs.decimation_filter, "spatial": rs.spatial_filter,
+            "temporal": rs.temporal_filter, "hole-filling": rs.hole_filling_filter}
+    chain = []
+    for name in FILTERS:
+        if name not in names:
+            continue
+        on_disparity = name in ("spatial", "temporal")
+        if on_disparity and not any(isinstance(f, rs.disparity_transform) for f in chain):
+            chain.append(rs.disparity_transform(True))
+        if not on_disparity and chain and isinstance(chain[-1], rs.spatial_filter | rs.temporal_filter):
+            chain.append(rs.disparity_transform(False))
+        chain.append(make[name]())
+    if chain and isinstance(chain[-1], rs.spatial_filter | rs.temporal_filter):
+        chain.append(rs.disparity_transform(False))
+    return chain
+
+
+def _depth_image(depth) -> tuple[np.ndarray, CameraIntrinsics]:
+    """A librealsense depth frame as an (H, W) float32 z-depth image in metres (0: invalid)
+    and its stream's intrinsics."""
+    k = depth.profile.as_video_stream_profile().get_intrinsics()
+    scale = depth.get_units()
+    depth_m = np.asanyarray(depth.get_data()).astype(np.float32) * np.float32(scale)
+    return depth_m, CameraIntrinsics(k.width, k.height, k.fx, k.fy, k.ppx, k.ppy, scale)
+
+
+def software_depth_sensor(rs, device, k: CameraIntrinsics):
+    """A z16 depth sensor of camera ``k`` (its depth units, no distortion, 30 fps) and
+    its stream profile, added to the librealsense ``software_device``; with a D435's
+    stereo baseline, which the disparity transform needs."""
+    sensor = device.add_sensor("Stereo Module")
+    intrinsics = rs.intrinsics()
+    intrinsics.width, intrinsics.height = k.width, k.height
+    intrinsics.fx, intrinsics.fy, intrinsics.ppx, intrinsics.ppy = k.fx, k.fy, k.cx, k.cy
+    intrinsics.model, intrinsics.coeffs = rs.distortion.none, [0.0] * 5
+    stream = rs.video_stream()
+    stream.type, stream.index, stream.uid, stream.fps = rs.stream.depth, 0, 0, 30
+    stream.width, stream.height, stream.bpp, stream.fmt = k.width, k.height, 2, rs.format.z16
+    stream.intrinsics = intrinsics
+    profile = sensor.add_video_stream(stream)
+    sensor.add_read_only_option(rs.option.depth_units, k.depth_scale)
+    sensor.add_read_only_option(rs.option.stereo_baseline, 1000.0 * D435_BASELINE_M)  # mm
+    return sensor, profile
+
+
+def post_processed(frame: Frame, filters: Sequence[str]) -> Frame:
+    """The organized ``frame`` with its depth through librealsense's post-processing
+    ``filters`` (:func:`filter_chain`), as a camera's depth stream would have them: a
+    software device streams the depth image (in ``frame.intrinsics.depth_scale`` units,
+    NaN or 0 invalid) into the SDK. The intrinsics become the filtered stream's
+    (decimation scales them); invalid depth is NaN; gravity, colour (at the new size)
+    and the rest are kept."""
+    import cv2
+
+    rs = require("pyrealsense2", "RealSense post-processing", "realsense")
+    unknown = [f for f in filters if f not in FILTERS]
+    if unknown:
+        raise InputError(f"unknown RealSense filter(s) {', '.join(unknown)}; choose from "
+                         f"{', '.join(FILTERS)}", frame.source or "frame")
+    if frame.depth_m is None:
+        raise InputError("RealSense post-processing needs a depth image (an organized "
+                         "frame)", frame.source or "frame")
+    k = frame.intrinsics
+    sensor, profile = software_depth_sensor(rs, rs.software_device(), k)
+    queue = rs.frame_queue(1)
+    sensor.open(profile)
+    sensor.start(queue)
+    try:
+        units = np.nan_to_num(np.round(frame.depth_m / k.depth_scale), nan=0.0)
+        video = rs.software_video_frame()
+        video.pixels = np.clip(units, 0, 65535).astype(np.uint16)
+        video.bpp, video.stride = 2, 2 * k.width
+        video.timestamp, video.frame_number = 0.0, 0
+        video.domain, video.profile = (rs.timestamp_domain.hardware_clock,
+                                       profile.as_video_stream_profile())
+        sensor.on_video_frame(video)
+        depth = queue.wait_for_frame(5000)
+        for f in filter_chain(rs, filters):
+            depth = f.process(depth)
+        depth_m, out = _depth_image(depth.as_depth_frame())
+    finally:
+        sensor.stop()
+        sensor.close()
+    color = frame.color
+    if color is not None and color.shape[:2] != depth_m.shape:
+        color = cv2.resize(color, (out.width, out.height), interpolation=cv2.INTER_AREA)
+    return replace(frame, depth_m=depth_m, color=color, intrinsics=out)
 
 
 def _playback_problem(rs, path: Path) -> str | None:
