@@ -160,3 +160,16 @@ def test_geometric_detector_holds_on_a_perturbed_flight(name):
         truth.stairs.first_step.distance_m, abs=0.03)
     assert report.stairs.first_step.heading_deg == pytest.approx(
         truth.stairs.first_step.heading_deg, abs=1.5)
+
+
+def test_hole_filled_corridor_gives_no_drop_off():
+    """Benchmark frame 22 (seed 2026): a corridor without stairs, its floor fading out
+    about 2 m away. librealsense's hole filling copies the farthest depth around (10 m,
+    the walls' far ends) into the holes beyond the floor's end, and that range jump read
+    as a drop-off one step down (0.96); the copies are found and left out: no stairs."""
+    sim = generate.render_frame(2026, 22, "mixed")
+    assert sim.truth.label == "none"
+    frame, _ = perturb.perturbed("hole filling", sim.frame, sim.truth, np.random.default_rng(0))
+    report = GeometricDetector().detect(frame)
+    assert report.label == "none"
+    assert GeometricDetector().detect(sim.frame).label == "none"

@@ -41,6 +41,62 @@ def grid_points(depth_m: np.ndarray, intrinsics: CameraIntrinsics, row_step: int
     return out
 
 
+COPIED_MIN_SHARE = 0.01  # of the valid depth beyond 1 m, in vertical runs of one value
+COPIED_MIN_NOISE_M = 0.004  # a measured depth's noise: exact (rendered) depth has ~1 mm
+COPIED_MAX_RESOLUTION_M = 0.002  # finer than this (a D435's 1 mm), runs are no quantization
+
+
+def copied_depth(z: np.ndarray) -> np.ndarray | None:
+    """Where the (h, w) z-depth grid ``z`` (metres, NaN invalid) holds copies of depth, as a
+    hole-filling filter makes them (librealsense's default copies the farthest depth
+    around into each hole: the holes beyond the floor's end become surfaces metres away,
+    their edges drop-offs): (h, w) bool of every valid point in a run of three equal values
+    along a column or a row, or of two down a column beyond 2 m (where the noise, over
+    1.5 cm, makes equal neighbours rare), and next to one; or None where the grid shows
+    no copies.
+    Measured depth repeats a value three times in a column only by chance, so that is
+    copying only where the depth is measured (noisy: the 75th percentile of its second
+    differences along rows beyond 1 m at least ``COPIED_MIN_NOISE_M``; exact rendered depth
+    repeats on every fronto-parallel surface), finely resolved (distinct values 1.5-2.5 m
+    away at most ``COPIED_MAX_RESOLUTION_M`` apart; depth quantized in disparity, as a
+    Kinect's, repeats on every wall) and repeats in ``COPIED_MIN_SHARE`` of it."""
+    with np.errstate(invalid="ignore"):
+        # The share from every fourth column: this runs on every frame, copies are rare.
+        few = z[:, ::4]
+        n = np.count_nonzero(few > 1.0)  # NaN compares False
+        runs = (few[:-2] == few[1:-1]) & (few[1:-1] == few[2:]) & (few[1:-1] > 1.0)
+        if n == 0 or np.count_nonzero(runs) < COPIED_MIN_SHARE * n:
+            return None
+        beyond = z > 1.0
+        column = np.zeros(z.shape, bool)
+        column[1:-1] = (z[:-2] == z[1:-1]) & (z[1:-1] == z[2:])
+        if np.count_nonzero(column & beyond) < COPIED_MIN_SHARE * np.count_nonzero(beyond):
+            return None
+        second = np.abs(z[:, :-2] - 2.0 * z[:, 1:-1] + z[:, 2:])[beyond[:, 1:-1]]
+        second = second[np.isfinite(second)]
+        if len(second) < 100 or np.percentile(second, 75) < COPIED_MIN_NOISE_M:
+            return None
+        distinct = np.unique(z[beyond & (z > 1.5) & (z < 2.5)])
+        if len(distinct) < 50 or np.median(np.diff(distinct)) > COPIED_MAX_RESOLUTION_M:
+            return None
+        row = np.zeros(z.shape, bool)
+        row[:, 1:-1] = (z[:, :-2] == z[:, 1:-1]) & (z[:, 1:-1] == z[:, 2:])
+        pair = np.zeros(z.shape, bool)
+        pair[1:] = (z[1:] == z[:-1]) & (z[1:] > 2.0)
+        pair[:-1] |= pair[1:]
+    runs = (column | row | pair).view(np.uint8)
+    return cv2.dilate(runs, np.ones((3, 3), np.uint8)).view(bool) & np.isfinite(z)
+
+
+def clear_copied_depth(grid: np.ndarray) -> np.ndarray:
+    """The (h, w, 3) camera-frame ``grid`` with the points of :func:`copied_depth` (a
+    hole-filling filter's copies: no surfaces) made invalid (NaN), in place."""
+    copies = copied_depth(grid[..., 2])
+    if copies is not None:
+        grid[copies] = np.nan
+    return grid
+
+
 def smooth_along_rows(grid: np.ndarray, width: int) -> np.ndarray:
     """Average each point of the (h, w, 3) ``grid`` with its valid neighbours in the same
     image row (a 1 x ``width`` window; invalid points, NaN in every coordinate as

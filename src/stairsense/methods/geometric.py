@@ -147,6 +147,7 @@ from scipy.special import expit
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import frame_up
 from stairsense.geometry.organized import (
+    clear_copied_depth,
     frame_depth_image,
     grid_points,
     grid_steps,
@@ -303,7 +304,7 @@ class GeometricDetector:
             if h < 32 or w < 32:
                 return none(f"depth image {w}x{h} is too small (at least 32x32)")
             rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
-            cam = grid_points(depth, intrinsics, rs, cs)
+            cam = clear_copied_depth(grid_points(depth, intrinsics, rs, cs))
             range_sigma = functools.partial(stereo_depth_sigma_m, fx_px=intrinsics.fx)
         valid = np.isfinite(cam[..., 2])
         if valid.sum() < 0.05 * valid.size:

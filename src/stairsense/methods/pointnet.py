@@ -42,7 +42,12 @@ from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
 from stairsense.geometry.gravity import frame_up
-from stairsense.geometry.organized import frame_depth_image, grid_points, grid_steps
+from stairsense.geometry.organized import (
+    clear_copied_depth,
+    frame_depth_image,
+    grid_points,
+    grid_steps,
+)
 from stairsense.geometry.pointcloud import voxel_downsample
 from stairsense.methods.base import StageClock, label_report, none_report, shipped_model_path
 from stairsense.types import Frame, StairReport
@@ -148,7 +153,8 @@ def camera_points(frame: Frame, params: CloudParams) -> tuple[np.ndarray, np.nda
     first seen by a virtual pinhole camera
     (:func:`~stairsense.geometry.organized.frame_depth_image`) and thinned the same way,
     so that its far surfaces fill voxels as sparsely as a depth image's do: the voxel
-    counts the network learnt from do not depend on the input's kind.
+    counts the network learnt from do not depend on the input's kind. A hole-filling
+    filter's copies of depth are left out (:func:`~stairsense.geometry.organized.copied_depth`).
     """
     image = frame_depth_image(frame)
     if image is None:
@@ -156,7 +162,7 @@ def camera_points(frame: Frame, params: CloudParams) -> tuple[np.ndarray, np.nda
         return p[np.isfinite(p).all(axis=1)], None
     depth, intrinsics = image
     rs, cs = grid_steps(depth.shape, params.grid_rows, params.grid_cols)
-    grid = grid_points(depth, intrinsics, rs, cs)
+    grid = clear_copied_depth(grid_points(depth, intrinsics, rs, cs))
     flat = grid.reshape(-1, 3)
     return flat[np.isfinite(flat[:, 2])], grid
 
