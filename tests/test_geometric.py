@@ -1213,6 +1213,17 @@ def test_low_power_424x240_bench_seat_filling_the_view_is_no_flight():
     assert report.label == "none", report.stairs
 
 
+def test_low_power_424x240_bench_seat_over_the_floor_is_no_flight_with_a_tread_unseen():
+    """Benchmark scene 167 (seed 2026) in the 424x240 mode: a bench 2.9 m before a camera
+    1.17 m high. Its seat, 0.42 m up, and its back, a rise higher, passed for the second
+    and third treads of a flight whose first tread was unseen (up 4, at 1.0). A first tread
+    unseen lies between the floor's end and the next level's start, a run deep; the seat
+    starts where the floor ends (it overhangs it): no flight."""
+    sim, report = detect_rendered(2026, 167, camera="d435-424x240")
+    assert sim.truth.label == "none" and sim.truth.extra["truth"]["family"] == "bench"
+    assert report.label == "none", report.stairs
+
+
 def test_low_power_424x240_frames_are_detected():
     """Benchmark scene 97 (seed 2026) from the D435's 424x240 mode (848x480 binned: twice
     the range noise at one range), a flight up 1.2 m away: the grid is the same size, and

@@ -687,10 +687,12 @@ class GeometricDetector:
                 # level starts within reach: far off, a few tenths of a degree of tilt lift
                 # the floor to a low tread's height.
                 reach = np.hypot(*start.T) < self.max_distance_m
-                direct = (advance[(pairs[sel, 3] == b) & reach] if kb == ka + 1
-                          else advance[:0])
-                if (len(direct) >= self.min_edge_points
-                        and _median(direct) > self.max_riser_advance_m):
+                onto = advance[(pairs[sel, 3] == b) & reach]
+                if len(onto) >= self.min_edge_points and (
+                        _median(onto) > self.max_riser_advance_m if kb == ka + 1
+                        # First treads unseen are a run deep each, from the floor's
+                        # end on: a seat overhanging the floor starts where it ends.
+                        else ka == 0 and _median(onto) < (kb - 1) * self.min_run_m):
                     break
                 nearer = advance < -0.05
                 xy[nearer] = start[nearer]
