@@ -174,17 +174,15 @@ def filter_chain(rs, names: Sequence[str]) -> list:
     the RealSense Viewer runs them: their thresholds then mean the same at every range."""
     make = {"decimation": rs.decimation_filter, "spatial": rs.spatial_filter,
             "temporal": rs.temporal_filter, "hole-filling": rs.hole_filling_filter}
+    on_disparity = ("spatial", "temporal")
+    names = [name for name in FILTERS if name in names]
     chain = []
-    for name in FILTERS:
-        if name not in names:
-            continue
-        on_disparity = name in ("spatial", "temporal")
-        if on_disparity and not any(isinstance(f, rs.disparity_transform) for f in chain):
-            chain.append(rs.disparity_transform(True))
-        if not on_disparity and chain and isinstance(chain[-1], rs.spatial_filter | rs.temporal_filter):
-            chain.append(rs.disparity_transform(False))
+    for before, name in zip([None, *names], names):
+        if (name in on_disparity) != (before in on_disparity):
+            # Into disparity before the first of them, back to depth after the last.
+            chain.append(rs.disparity_transform(name in on_disparity))
         chain.append(make[name]())
-    if chain and isinstance(chain[-1], rs.spatial_filter | rs.temporal_filter):
+    if names and names[-1] in on_disparity:
         chain.append(rs.disparity_transform(False))
     return chain
 
