@@ -7,7 +7,10 @@ import pytest
 
 from stairsense.geometry.organized import (
     copied_depth,
+    frame_depth_image,
     grid_normals,
+    grid_points,
+    grid_steps,
     row_differences,
     smooth_along_rows,
 )
@@ -115,3 +118,17 @@ def test_copied_depth_marks_a_hole_fillers_copies_and_nothing_measured():
     kept = np.isfinite(measured) & ~ring
     assert copies[kept & (measured < 2.0)].mean() < 0.01
     assert copies[kept & (measured > 2.0)].mean() < 0.15
+
+
+@pytest.mark.parametrize("name", ["five_people.pcd", "office1.pcd",
+                                  "table_scene_mug_stereo_textured.pcd"])
+def test_copied_depth_finds_no_copies_in_real_kinect_class_depth(shared_dir, name):
+    """PCL's organized Kinect-class scenes: their depth, quantized in disparity, repeats
+    over walls and floors (a sixth to a quarter of the grid in five_people and office1
+    lies in patches of one value), but is no hole filler's copy: nothing is marked."""
+    from stairsense.io import load_frame
+
+    frame = load_frame(shared_dir / "realdata/PointCloudLibrary__pcl/test" / name)
+    depth, intrinsics = frame_depth_image(frame)
+    grid = grid_points(depth, intrinsics, *grid_steps(depth.shape))
+    assert copied_depth(grid[..., 2]) is None
