@@ -1224,6 +1224,19 @@ def test_low_power_424x240_bench_seat_over_the_floor_is_no_flight_with_a_tread_u
     assert report.label == "none", report.stairs
 
 
+@pytest.mark.parametrize("index", [127, 144])
+def test_low_power_424x240_ramp_start_is_no_step_down(index):
+    """Benchmark scenes 127 and 144 (seed 2026) in the 424x240 mode: ramps falling away
+    2.5-2.8 m before the camera. Their height bands make a level 13-19 cm below the floor,
+    which passed for one step down (at 0.84 and 0.96). A step down seen from above hides
+    the lower tread behind its nosing, so the range jumps along its edge (27-75 jumps on
+    the single steps down found so, in 14-19 columns); where a ramp starts, the surface
+    runs on: 7 and 9 jumps, no step."""
+    sim, report = detect_rendered(2026, index, camera="d435-424x240")
+    assert sim.truth.label == "none" and sim.truth.extra["truth"]["family"] == "ramp"
+    assert report.label == "none", report.stairs
+
+
 def test_low_power_424x240_frames_are_detected():
     """Benchmark scene 97 (seed 2026) from the D435's 424x240 mode (848x480 binned: twice
     the range noise at one range), a flight up 1.2 m away: the grid is the same size, and

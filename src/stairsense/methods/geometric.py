@@ -376,6 +376,12 @@ class GeometricDetector:
                     models.append(self._from_floor_around(model, levels, counts, start))
         # (The tilt fit changed heights only.)
         jumps = _occluding_jumps(pts, horizontal, sigma_xy, raw)
+        for model in models:
+            if model is not None and model["direction"] == "down":
+                # Seen from above, a step down hides the lower tread behind its nosing:
+                # range jumps along the edge (a ramp's start has none: it runs on).
+                model["edge_jumps"] = _jumps_along(model["edges"][0], model["travel"], jumps,
+                                                   pts, levels[floor].height_m)
         # Drops along image rows, for turned second legs: computed once, where needed.
         sideways = functools.cache(lambda: _sideways_drops(raw, flat))
         models.append(self._nosing_flight(raw, raw, sideways, pts, jumps, levels, floor,
@@ -1709,6 +1715,7 @@ class GeometricDetector:
                 and edges[0].distance_m
                 <= self.single_step_max_distance_m[0 if direction == "up" else 1])
             if not (hazard and widths[0] >= self.single_step_min_width_m
+                    and model.get("edge_jumps", np.inf) >= 2 * self.single_step_min_points
                     and abs(heading) <= self.single_step_max_heading_deg
                     and edges[0].points >= (self.min_edge_points if drop is not None
                                             else self.single_step_min_points)):
@@ -2106,6 +2113,21 @@ def _densest_per_group(s: np.ndarray, group: np.ndarray, starts: np.ndarray, win
     half, odd = np.divmod(hi[i] - i, 2)
     upper = ss[i + half]
     return np.where(odd == 1, upper, 0.5 * (ss[i + half - 1] + upper))
+
+
+def _jumps_along(edge: Edge, travel: np.ndarray, jumps, grid: np.ndarray,
+                 floor_z: float) -> int:
+    """How many of the occluding ``jumps`` (:func:`_occluding_jumps`) start off the floor
+    (height ``floor_z``, 5 cm to spare) within 0.15 m of the ``edge`` (across the view
+    along ``travel``, in its lateral range), their near sides from the (h, w, 3)
+    floor-frame ``grid``."""
+    rows, cols, _ = jumps
+    p = grid[rows + 2, cols].astype(float)
+    s = p[:, :2] @ travel
+    t = p[:, :2] @ np.array([-travel[1], travel[0]])
+    lo, hi = edge.lateral_m
+    return int(np.count_nonzero((np.abs(s - edge.distance_m) < 0.15) & (t >= lo) & (t <= hi)
+                                & (p[:, 2] > floor_z - 0.05)))
 
 
 def _nonzero_2d(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
