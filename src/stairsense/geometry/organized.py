@@ -60,18 +60,24 @@ def copied_depth(z: np.ndarray) -> np.ndarray | None:
     repeats on every fronto-parallel surface), finely resolved (distinct values 1.5-2.5 m
     away at most ``COPIED_MAX_RESOLUTION_M`` apart; depth quantized in disparity, as a
     Kinect's, repeats on every wall) and repeats in ``COPIED_MIN_SHARE`` of it."""
+    def repeated_down_columns(a: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The middles of the runs of three equal values down the columns of ``a`` ((h, w)
+        bool; NaN compares unequal), and whether they hold ``COPIED_MIN_SHARE`` of its
+        valid values beyond 1 m."""
+        middle = np.zeros(a.shape, bool)
+        middle[1:-1] = (a[:-2] == a[1:-1]) & (a[1:-1] == a[2:])
+        beyond = a > 1.0
+        n = np.count_nonzero(beyond)
+        return middle, n > 0 and np.count_nonzero(middle & beyond) >= COPIED_MIN_SHARE * n
+
     with np.errstate(invalid="ignore"):
-        # The share from every fourth column: this runs on every frame, copies are rare.
-        few = z[:, ::4]
-        n = np.count_nonzero(few > 1.0)  # NaN compares False
-        runs = (few[:-2] == few[1:-1]) & (few[1:-1] == few[2:]) & (few[1:-1] > 1.0)
-        if n == 0 or np.count_nonzero(runs) < COPIED_MIN_SHARE * n:
+        # First from every fourth column: this runs on every frame, copies are rare.
+        if not repeated_down_columns(z[:, ::4])[1]:
+            return None
+        column, repeated = repeated_down_columns(z)
+        if not repeated:
             return None
         beyond = z > 1.0
-        column = np.zeros(z.shape, bool)
-        column[1:-1] = (z[:-2] == z[1:-1]) & (z[1:-1] == z[2:])
-        if np.count_nonzero(column & beyond) < COPIED_MIN_SHARE * np.count_nonzero(beyond):
-            return None
         second = np.abs(z[:, :-2] - 2.0 * z[:, 1:-1] + z[:, 2:])[beyond[:, 1:-1]]
         second = second[np.isfinite(second)]
         if len(second) < 100 or np.percentile(second, 75) < COPIED_MIN_NOISE_M:

@@ -43,10 +43,7 @@ class RealSenseSource:
                  height: int = 480, fps: int = 30, color: bool = True,
                  filters: Sequence[str] = ()):
         self.rs = require("pyrealsense2", "RealSense input", "realsense")
-        unknown = [f for f in filters if f not in FILTERS]
-        if unknown:
-            raise InputError(f"unknown RealSense filter(s) {', '.join(unknown)}; choose from "
-                             f"{', '.join(FILTERS)}", LIVE)
+        _check_filters(filters, LIVE)
         self.recording = None if recording is None else Path(recording)
         self.serial, self.width, self.height, self.fps = serial, width, height, fps
         self.color, self.filters = color, tuple(filters)
@@ -148,22 +145,15 @@ class RealSenseSource:
             index += 1
 
     def _frame(self, depth, color, gravity, timestamp_s: float, index: int) -> Frame:
-        import cv2
-
         depth_m, intrinsics = _depth_image(depth)
-        k = intrinsics
         rgb = None
         if color:
             rgb = np.asanyarray(color.get_data())
             if color.profile.format() == self.rs.format.bgr8:
                 rgb = rgb[..., ::-1]
-            if rgb.ndim != 3 or rgb.shape[2] != 3:
-                rgb = None
-            elif rgb.shape[:2] != depth_m.shape:  # after decimation
-                rgb = cv2.resize(rgb, (k.width, k.height), interpolation=cv2.INTER_AREA)
+            rgb = _color_at(rgb, depth_m.shape) if rgb.ndim == 3 and rgb.shape[2] == 3 else None
         return Frame(depth_m=depth_m, intrinsics=intrinsics,
-                     color=None if rgb is None else np.ascontiguousarray(rgb, np.uint8),
-                     gravity=gravity, timestamp_s=timestamp_s,
+                     color=rgb, gravity=gravity, timestamp_s=timestamp_s,
                      source=self.name, index=index)
 
 
@@ -185,6 +175,26 @@ def filter_chain(rs, names: Sequence[str]) -> list:
     if names and names[-1] in on_disparity:
         chain.append(rs.disparity_transform(False))
     return chain
+
+
+def _check_filters(filters: Sequence[str], where) -> None:
+    """A one-line error naming ``where`` for any of ``filters`` not in :data:`FILTERS`."""
+    unknown = [f for f in filters if f not in FILTERS]
+    if unknown:
+        raise InputError(f"unknown RealSense filter(s) {', '.join(unknown)}; choose from "
+                         f"{', '.join(FILTERS)}", where)
+
+
+def _color_at(rgb: np.ndarray | None, shape: tuple[int, int]) -> np.ndarray | None:
+    """The (H, W, 3) colour image at the depth image's ``shape`` (resized where a
+    decimation filter made the depth smaller), as contiguous uint8; None stays None."""
+    if rgb is None:
+        return None
+    if rgb.shape[:2] != shape:
+        import cv2
+
+        rgb = cv2.resize(rgb, (shape[1], shape[0]), interpolation=cv2.INTER_AREA)
+    return np.ascontiguousarray(rgb, np.uint8)
 
 
 def _depth_image(depth) -> tuple[np.ndarray, CameraIntrinsics]:
@@ -222,13 +232,8 @@ def post_processed(frame: Frame, filters: Sequence[str]) -> Frame:
     NaN or 0 invalid) into the SDK. The intrinsics become the filtered stream's
     (decimation scales them); invalid depth is NaN; gravity, colour (at the new size)
     and the rest are kept."""
-    import cv2
-
     rs = require("pyrealsense2", "RealSense post-processing", "realsense")
-    unknown = [f for f in filters if f not in FILTERS]
-    if unknown:
-        raise InputError(f"unknown RealSense filter(s) {', '.join(unknown)}; choose from "
-                         f"{', '.join(FILTERS)}", frame.source or "frame")
+    _check_filters(filters, frame.source or "frame")
     if frame.depth_m is None:
         raise InputError("RealSense post-processing needs a depth image (an organized "
                          "frame)", frame.source or "frame")
@@ -253,10 +258,8 @@ def post_processed(frame: Frame, filters: Sequence[str]) -> Frame:
     finally:
         sensor.stop()
         sensor.close()
-    color = frame.color
-    if color is not None and color.shape[:2] != depth_m.shape:
-        color = cv2.resize(color, (out.width, out.height), interpolation=cv2.INTER_AREA)
-    return replace(frame, depth_m=depth_m, color=color, intrinsics=out)
+    return replace(frame, depth_m=depth_m, color=_color_at(frame.color, depth_m.shape),
+                   intrinsics=out)
 
 
 def _playback_problem(rs, path: Path) -> str | None:

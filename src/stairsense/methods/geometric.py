@@ -376,10 +376,11 @@ class GeometricDetector:
                     models.append(self._from_floor_around(model, levels, counts, start))
         # (The tilt fit changed heights only.)
         jumps = _occluding_jumps(pts, horizontal, sigma_xy, raw)
-        for model in models:
+        for model in models:  # the levels hypotheses (the nosings' are made of jumps)
             if model is not None and model["direction"] == "down":
                 # Seen from above, a step down hides the lower tread behind its nosing:
-                # range jumps along the edge (a ramp's start has none: it runs on).
+                # range jumps along the edge (a ramp's start has none: it runs on). A
+                # single step down needs them (_report).
                 model["edge_jumps"] = _jumps_along(model["edges"][0], model["travel"], jumps,
                                                    pts, levels[floor].height_m)
         # Drops along image rows, for turned second legs: computed once, where needed.
