@@ -143,11 +143,52 @@ def test_noise_holes_and_range_are_seeded_and_do_what_they_say():
     assert perturb.without_gravity(frame).gravity is None
 
 
+def test_disparity_ripples_are_seeded_correlated_noise_of_the_asked_rms():
+    """Ripples of 0.1 px over 4 px: the disparity residual has that RMS and no mean, is
+    correlated between neighbours (0.9 or more one pixel apart, less ten apart), and the
+    same seed gives the same frame."""
+    frame = floor_frame(pitched_down(30.0))
+    a = perturb.with_disparity_ripples(frame, 0.1, 4.0, np.random.default_rng(3))
+    b = perturb.with_disparity_ripples(frame, 0.1, 4.0, np.random.default_rng(3))
+    assert np.array_equal(a.depth_m, b.depth_m, equal_nan=True)
+    fb = K.fx * perturb.D435_BASELINE_M
+    residual = fb / a.depth_m.astype(float) - fb / frame.depth_m.astype(float)
+    valid = np.isfinite(residual)
+    assert valid.mean() > 0.5
+    assert 0.08 < residual[valid].std() < 0.12 and abs(residual[valid].mean()) < 0.03
+
+    def correlation(shift: int) -> float:
+        x, y = residual[:, :-shift], residual[:, shift:]
+        both = np.isfinite(x) & np.isfinite(y)
+        return float(np.corrcoef(x[both], y[both])[0, 1])
+
+    assert correlation(1) > 0.9 and correlation(10) < 0.6
+
+
+def test_disparity_quantum_puts_depth_on_layers_a_step_of_disparity_apart():
+    """Disparity rounded to 1/8 px: every depth is fx B over a multiple of 1/8 px, within
+    half a step of disparity of the true one (z^2 (step / 2) / (fx B - z step / 2) in
+    depth), and far off the floor's depth takes few distinct values."""
+    frame = floor_frame(pitched_down(30.0))
+    out = perturb.with_disparity_quantum(frame, 0.125)
+    fb = K.fx * perturb.D435_BASELINE_M
+    valid = np.isfinite(frame.depth_m)
+    assert np.array_equal(valid, np.isfinite(out.depth_m))
+    z, zq = frame.depth_m[valid].astype(float), out.depth_m[valid].astype(float)
+    steps = fb / zq / 0.125
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-3)
+    half = 0.0625
+    assert np.all(np.abs(zq - z) <= z * z * half / (fb - z * half) * 1.001 + 1e-6)
+    far = z > 5.0
+    assert len(np.unique(np.round(zq[far], 4))) < 0.05 * far.sum()
+
+
 @pytest.mark.parametrize("name", ["roll 20 deg", "roll 10 deg + no IMU", "mirror",
-                                  "decimation 2"])
+                                  "decimation 2", "ripples 0.1 px", "disparity 1/8 px"])
 def test_geometric_detector_holds_on_a_perturbed_flight(name):
     """Benchmark frame 0 (seed 2026): 4 steps up from 0.46 m, 17.7 cm risers. Rolled 20 deg,
-    rolled 10 deg without IMU, mirrored or decimated, it still gives 4 steps up, the riser
+    rolled 10 deg without IMU, mirrored, decimated, with disparity ripples or with
+    disparity on 1/8 px layers, it still gives 4 steps up, the riser
     within 1 cm, the first step within 3 cm and the heading within 1.5 deg (mirrored: its
     sign changed)."""
     sim = generate.render_frame(2026, 0, "mixed")

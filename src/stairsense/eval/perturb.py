@@ -8,6 +8,10 @@ the function says how it changes (:func:`mirror_truth`).
 - :func:`mirrored`: the scene mirrored left to right (headings change sign).
 - :func:`without_gravity`: no IMU.
 - :func:`with_axial_noise`: extra white depth noise growing as z^2 (a noisier sensor).
+- :func:`with_disparity_ripples`: extra disparity noise correlated over blobs (a stereo
+  matcher's patchy error on weak texture or in dim light: ripples, not grain).
+- :func:`with_disparity_quantum`: disparity rounded to a coarser subpixel step (a
+  Kinect-class matcher: far depth falls into layers).
 - :func:`with_dropout_blobs`: holes in blobs over a share of the image.
 - :func:`range_limited`: depth beyond a range invalid (a shorter-range sensor).
 - librealsense's own post-processing filters, run by the SDK
@@ -28,6 +32,7 @@ import numpy as np
 
 from stairsense.errors import InputError
 from stairsense.geometry import normalized_coordinates
+from stairsense.geometry.stereo import D435_BASELINE_M
 from stairsense.io.realsense import post_processed
 from stairsense.types import CameraIntrinsics, Frame, StairReport
 
@@ -104,6 +109,37 @@ def with_axial_noise(frame: Frame, sigma_at_1m_m: float, rng: np.random.Generato
     return _with(frame, depth + noise * np.float32(sigma_at_1m_m) * depth * depth)
 
 
+def with_disparity_ripples(frame: Frame, rms_px: float, correlation_px: float,
+                           rng: np.random.Generator,
+                           baseline_m: float = D435_BASELINE_M) -> Frame:
+    """Extra disparity noise of per-pixel RMS ``rms_px`` (px), white noise blurred by a
+    Gaussian of ``correlation_px`` (px) and rescaled, added to the disparity
+    ``fx * baseline_m / z``; depth whose disparity turns non-positive is invalid."""
+    depth, k = _organized(frame)
+    white = rng.standard_normal(depth.shape).astype(np.float32)
+    ripples = cv2.GaussianBlur(white, (0, 0), correlation_px)
+    ripples *= np.float32(rms_px / max(float(ripples.std()), 1e-12))
+    focal_baseline = np.float32(k.fx * baseline_m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disparity = focal_baseline / depth + ripples
+        out = np.where(disparity > 0, focal_baseline / disparity, np.float32(np.nan))
+    return _with(frame, out)
+
+
+def with_disparity_quantum(frame: Frame, step_px: float,
+                           baseline_m: float = D435_BASELINE_M) -> Frame:
+    """Disparity ``fx * baseline_m / z`` rounded to multiples of ``step_px`` (px): a
+    matcher of coarser subpixel resolution (1/8 px on Kinect-class cameras); far off the
+    depth falls into layers, ``z^2 step_px / (fx baseline_m)`` apart."""
+    depth, k = _organized(frame)
+    focal_baseline = np.float32(k.fx * baseline_m)
+    step = np.float32(step_px)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        disparity = np.round(focal_baseline / depth / step) * step
+        out = np.where(disparity > 0, focal_baseline / disparity, np.float32(np.nan))
+    return _with(frame, out)
+
+
 def with_dropout_blobs(frame: Frame, share: float, blob_px: int,
                        rng: np.random.Generator) -> Frame:
     """Holes in blobs about ``blob_px`` across over ``share`` of the image (a smooth random
@@ -134,6 +170,8 @@ PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "decimation 2": lambda f, rng: post_processed(f, ("decimation",)),
     "spatial filter": lambda f, rng: post_processed(f, ("spatial",)),
     "noise + 0.25 % z^2": lambda f, rng: with_axial_noise(f, 0.0025, rng),
+    "ripples 0.1 px": lambda f, rng: with_disparity_ripples(f, 0.1, 4.0, rng),
+    "disparity 1/8 px": lambda f, rng: with_disparity_quantum(f, 0.125),
     "holes 12 %": lambda f, rng: with_dropout_blobs(f, 0.12, 8, rng),
     "range 4 m": lambda f, rng: range_limited(f, 4.0),
     "hole filling": lambda f, rng: post_processed(f, ("hole-filling",)),
