@@ -12,7 +12,12 @@ import pytest
 from stairsense.geometry import depth_to_points, rotation_from_pitch_roll
 from stairsense.io import load_frame, read_depth
 from stairsense.methods import GeometricDetector, get_detector
-from stairsense.methods.geometric import _densest, _densest_per_group, _flight_width_m
+from stairsense.methods.geometric import (
+    _densest,
+    _densest_per_group,
+    _edge_lines,
+    _flight_width_m,
+)
 from stairsense.sim import generate, scenes
 from stairsense.sim.render import CameraPose, Renderer
 from stairsense.sim.sensor import D435Sensor, IdealSensor
@@ -179,6 +184,42 @@ def test_first_drop_is_the_stairwell_not_the_gallery_edge_beyond(index):
     assert report.label == sim.truth.label == "down"
     assert report.stairs.first_step.distance_m == pytest.approx(
         sim.truth.stairs.first_step.distance_m, abs=0.1)
+
+
+def test_first_nosing_line_lies_before_the_second():
+    """The nosings' lines (``nearest_first``): the floor's own jumps, the first group, lie
+    on the flight's first nosing 1.4 m away and, ten times as many, on a drop-off at the
+    floor's height 4 m away; the second and third nosings lie 1.8 and 2.2 m away. The first
+    line is the nosing before the second (the nearest window with 30 % of the densest one's
+    points would pass over it). Where the second group is no line (six scattered points),
+    the first group's densest window stands."""
+    rng = np.random.default_rng(5)
+
+    def line(s_m: float, n: int) -> np.ndarray:
+        return np.column_stack([rng.normal(s_m, 0.005, n), rng.uniform(-0.5, 0.5, n)])
+
+    first = np.vstack([line(1.4, 20), line(4.0, 200)])
+    normal, inliers = _edge_lines([first, line(1.8, 80), line(2.2, 60)], nearest_first=True)
+    assert abs(normal[0]) == pytest.approx(1.0, abs=1e-3)
+    assert inliers[0].sum() == 20
+    assert np.abs(first[inliers[0], 0] - 1.4).max() < 0.03
+    scattered = np.column_stack([rng.uniform(1.0, 6.0, 6), rng.uniform(-0.5, 0.5, 6)])
+    _, inliers = _edge_lines([first, scattered], nearest_first=True)
+    assert np.abs(first[inliers[0], 0] - 4.0).max() < 0.03
+
+
+def test_flight_down_before_a_far_drop_off_starts_at_its_first_nosing():
+    """Benchmark frame 229 (seed 2026) with exact depth: four 10 cm drops from 1.44 m, seen
+    from 1.52 m, and the floor ending again 4.1 m away. The first nosing's jumps are few
+    (a 10 cm drop seen steeply hides little), the far drop-off's many; it was reported as
+    that drop-off alone, 2.7 m too far. The first nosing is the one before the second."""
+    sim, report = detect_rendered(2026, 229, sensor="ideal")
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 4
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.005)
 
 
 @pytest.mark.parametrize("seed,index,steps", [(2026, 230, 4), (4, 142, 7)])

@@ -1989,7 +1989,7 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
-    foot at floor height). Returns (unit normal, inlier mask per group) or None (also
+    foot at floor height), and lies before the second group's where that is a line. Returns (unit normal, inlier mask per group) or None (also
     without groups)."""
     if not groups:
         return None
@@ -2023,6 +2023,15 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
         s = points @ normal
         centres = _densest_per_group(s, group, starts, window_m,
                                      0.3 if nearest_first else None)
+        if nearest_first and len(groups) > 1 and centres[0] > centres[1] - window_m:
+            # A flight's first edge lies before its second: where the second group is a
+            # line (most of its points, and 8 or more, on it), the first group's points
+            # beyond it are another edge (a far drop-off at the floor's height).
+            first, second = s[:sizes[0]], s[sizes[0]:sizes[0] + sizes[1]]
+            on_second = np.count_nonzero(np.abs(second - centres[1]) <= window_m)
+            before = first[first < centres[1] - window_m]
+            if on_second >= max(8, 0.5 * sizes[1]) and len(before) >= 3:
+                centres[0] = _densest(before, window_m, 0.3)
         inlier = np.abs(s - centres[group]) <= window_m
         # Each group's inliers centred on their own mean (groups of fewer than two left
         # out), pooled into one scatter matrix.
