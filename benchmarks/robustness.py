@@ -5,7 +5,7 @@ or sensor model would change them.
 
 Runs the method on every frame of a simulator folder as it is and under each perturbation
 of :data:`stairsense.eval.perturb.PERTURBATIONS` (a rolled camera, a mirrored scene, no
-IMU, more noise, disparity ripples, disparity layers, holes, a shorter range, and librealsense's decimation, spatial and
+IMU or one a few degrees off, more noise, disparity ripples, disparity layers, holes, a shorter range, and librealsense's decimation, spatial and
 hole-filling filters), scored against the same truth (a mirrored frame's headings
 mirrored), and prints one Markdown row
 per perturbation: accuracy, false alarms, recall up / down, exact step counts, riser MAE

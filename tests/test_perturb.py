@@ -143,6 +143,25 @@ def test_noise_holes_and_range_are_seeded_and_do_what_they_say():
     assert perturb.without_gravity(frame).gravity is None
 
 
+def test_gravity_error_turns_the_imu_by_the_angle_asked():
+    """The IMU's gravity turned by 3 deg, each frame its own way: a unit vector 3 deg from
+    the one before, the depth unchanged; the same seed, the same turn; no IMU stays none."""
+    g = pitched_down(30.0)
+    frame = floor_frame(g)
+    turned = [perturb.with_gravity_error(frame, 3.0, np.random.default_rng(seed)).gravity
+              for seed in (1, 2, 1)]
+    for t in turned:
+        assert np.linalg.norm(t) == pytest.approx(1.0)
+        assert np.degrees(np.arccos(np.clip(np.dot(t, g), -1, 1))) == pytest.approx(3.0)
+    np.testing.assert_array_equal(turned[0], turned[2])
+    assert not np.allclose(turned[0], turned[1])
+    out = perturb.with_gravity_error(frame, 3.0, np.random.default_rng(1))
+    assert np.array_equal(out.depth_m, frame.depth_m, equal_nan=True)
+    np.testing.assert_allclose(out.intrinsics.gravity, out.gravity, atol=1e-12)
+    none = perturb.without_gravity(frame)
+    assert perturb.with_gravity_error(none, 3.0, np.random.default_rng(1)).gravity is None
+
+
 def test_disparity_ripples_are_seeded_correlated_noise_of_the_asked_rms():
     """Ripples of 0.1 px over 4 px: the disparity residual has that RMS and no mean, is
     correlated between neighbours (0.9 or more one pixel apart, less ten apart), and the

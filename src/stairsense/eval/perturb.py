@@ -7,6 +7,8 @@ the function says how it changes (:func:`mirror_truth`).
   leans), gravity turned with it; exact for any pinhole.
 - :func:`mirrored`: the scene mirrored left to right (headings change sign).
 - :func:`without_gravity`: no IMU.
+- :func:`with_gravity_error`: the IMU's gravity off by an angle (a wearer's motion, a
+  poor calibration).
 - :func:`with_axial_noise`: extra white depth noise growing as z^2 (a noisier sensor).
 - :func:`with_disparity_ripples`: extra disparity noise correlated over blobs (a stereo
   matcher's patchy error on weak texture or in dim light: ripples, not grain).
@@ -102,6 +104,22 @@ def without_gravity(frame: Frame) -> Frame:
     return _with(frame, frame.depth_m, gravity=None)
 
 
+def with_gravity_error(frame: Frame, error_deg: float, rng: np.random.Generator) -> Frame:
+    """The frame with its IMU gravity turned by ``error_deg`` about an axis perpendicular
+    to it, in a random direction; a frame without gravity stays so."""
+    if frame.gravity is None:
+        return frame
+    g = np.asarray(frame.gravity, float)
+    g /= np.linalg.norm(g)
+    a, b = np.linalg.svd(g[None, :])[2][1:]  # an orthonormal basis perpendicular to g
+    phi = rng.uniform(0.0, 2.0 * np.pi)
+    axis = np.cos(phi) * a + np.sin(phi) * b
+    t = np.radians(error_deg)
+    # Rodrigues' rotation of g about an axis perpendicular to it.
+    turned = np.cos(t) * g + np.sin(t) * np.cross(axis, g)
+    return _with(frame, frame.depth_m, gravity=turned)
+
+
 def with_axial_noise(frame: Frame, sigma_at_1m_m: float, rng: np.random.Generator) -> Frame:
     """Extra white depth noise of standard deviation ``sigma_at_1m_m * z^2`` (z in m)."""
     depth, _ = _organized(frame)
@@ -167,6 +185,8 @@ PERTURBATIONS: dict[str, Callable[[Frame, np.random.Generator], Frame]] = {
     "no IMU": lambda f, rng: without_gravity(f),
     "roll 10 deg + no IMU": lambda f, rng: without_gravity(
         rolled(f, 10.0 if rng.random() < 0.5 else -10.0)),
+    "IMU 3 deg off": lambda f, rng: with_gravity_error(f, 3.0, rng),
+    "IMU 6 deg off": lambda f, rng: with_gravity_error(f, 6.0, rng),
     "decimation 2": lambda f, rng: post_processed(f, ("decimation",)),
     "spatial filter": lambda f, rng: post_processed(f, ("spatial",)),
     "noise + 0.25 % z^2": lambda f, rng: with_axial_noise(f, 0.0025, rng),
