@@ -83,37 +83,59 @@ def write_realsense_bag(path, frames):
     return path
 
 
-def record_db3(path, frames, imu: bool = True):
-    """``frames`` (depth in 1 mm units, and with ``imu`` an accelerometer sample of each
-    frame's gravity where it has one) recorded by librealsense from a software device."""
+def _motion_stream(rs, sensor, stream, uid: int, fps: int):
+    """A motion stream (``rs.stream.accel`` or ``gyro``) of a software sensor, identity
+    intrinsics."""
+    motion = rs.motion_stream()
+    motion.type, motion.index, motion.uid, motion.fps = stream, 0, uid, fps
+    motion.fmt = rs.format.motion_xyz32f
+    intrinsics = rs.motion_device_intrinsic()
+    intrinsics.data = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]
+    intrinsics.noise_variances = intrinsics.bias_variances = [0, 0, 0]
+    motion.intrinsics = intrinsics
+    return sensor.add_motion_stream(motion)
+
+
+def record_db3(path, frames, imu: bool = True, motion=None):
+    """``frames`` (depth in 1 mm units; frame k at k / 30 s) recorded by librealsense from a
+    software device, with ``imu`` an accelerometer sample of each frame's gravity where it
+    has one, or with ``motion`` (a list of (t_s, accel m/s^2, gyro rad/s)) those samples of
+    an accelerometer and a gyroscope, each before the first frame after it."""
     first = frames[0].intrinsics
     device = rs.software_device()
     sensor, profile = software_depth_sensor(rs, device, replace(first, depth_scale=0.001))
-    sensors = [(sensor, profile)]
-    if imu:
-        motion = device.add_sensor("Motion Module")
-        accel = rs.motion_stream()
-        accel.type, accel.index, accel.uid, accel.fps = rs.stream.accel, 0, 1, 100
-        accel.fmt = rs.format.motion_xyz32f
-        accel_intrinsics = rs.motion_device_intrinsic()
-        accel_intrinsics.data = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]
-        accel_intrinsics.noise_variances = accel_intrinsics.bias_variances = [0, 0, 0]
-        accel.intrinsics = accel_intrinsics
-        accel_profile = motion.add_motion_stream(accel)
-        sensors.append((motion, accel_profile))
+    sensors = [(sensor, [profile])]
+    if imu or motion is not None:
+        module = device.add_sensor("Motion Module")
+        streams = [_motion_stream(rs, module, rs.stream.accel, 1, 100)]
+        if motion is not None:
+            streams.append(_motion_stream(rs, module, rs.stream.gyro, 2, 200))
+        sensors.append((module, streams))
     recorder = rs.recorder(str(path), device)
-    for s, p in sensors:
-        s.open(p)
+    for s, profiles in sensors:
+        s.open(profiles)
         s.start(rs.frame_queue())
+
+    def sample(profile, xyz, t_s: float, number: int) -> None:
+        reading = rs.vector()
+        reading.x, reading.y, reading.z = np.asarray(xyz, float).tolist()
+        frame = rs.software_motion_frame()
+        frame.data, frame.timestamp, frame.frame_number = reading, t_s * 1000, number
+        frame.domain = rs.timestamp_domain.hardware_clock
+        frame.profile = profile.as_motion_stream_profile()
+        module.on_motion_frame(frame)
+
+    pending = list(motion or [])
     for k, frame in enumerate(frames):
-        if imu and frame.gravity is not None:  # at rest the accelerometer reads +g upwards
-            sample = rs.software_motion_frame()
-            reading = rs.vector()
-            reading.x, reading.y, reading.z = (-9.81 * np.asarray(frame.gravity)).tolist()
-            sample.data, sample.timestamp, sample.frame_number = reading, k * 1000 / 30, k
-            sample.domain = rs.timestamp_domain.hardware_clock
-            sample.profile = accel_profile.as_motion_stream_profile()
-            motion.on_motion_frame(sample)
+        while pending and pending[0][0] < k / 30:
+            n = len(motion) - len(pending)
+            t_s, accel, gyro = pending.pop(0)
+            sample(streams[1], gyro, t_s, n)
+            sample(streams[0], accel, t_s + 1e-4, n)
+            time.sleep(0.002)
+        if imu and motion is None and frame.gravity is not None:
+            # At rest the accelerometer reads +g upwards.
+            sample(streams[0], -9.81 * np.asarray(frame.gravity), k / 30, k)
         pixels = np.nan_to_num(np.round(frame.depth_m * 1000), nan=0).astype(np.uint16)
         video = rs.software_video_frame()
         video.pixels, video.bpp, video.stride = pixels, 2, 2 * first.width
@@ -222,3 +244,26 @@ def test_bag_written_in_librealsense_layout_plays_back(tmp_path, frames, capsys)
     assert main(["run", str(bag), "--no-progress"]) == 0
     reports = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     assert [r["frame"] for r in reports] == list(range(len(same_size)))
+
+
+def test_walking_recording_gravity_is_steadied_by_its_gyroscope(tmp_path):
+    """A D435i-like recording of a walking wearer's camera (tests/imu_motion.py; 100 Hz
+    accelerometer and gyroscope, 30 depth frames a second for 6 s). librealsense's
+    pipeline hands over the latest motion samples with each depth frame, so the filter
+    sees a third of them: each frame's gravity, from 3 s on, lies within 2.5 deg of the
+    truth; the latest accelerometer sample alone was up to 10 deg off."""
+    from imu_motion import accelerometer, angle_deg, gyroscope, true_gravity
+
+    from stairsense.types import CameraIntrinsics, Frame
+
+    camera = CameraIntrinsics(64, 48, 50.0, 50.0, 31.5, 23.5, 0.001)
+    frames = [Frame(depth_m=np.full((48, 64), 1.5, np.float32), intrinsics=camera)] * 180
+    motion = [(t, accelerometer(t), gyroscope(t)) for t in np.arange(0.0, 6.0, 0.01)]
+    db3 = record_db3(tmp_path / "walk.db3", frames, motion=motion)
+    read = list(RealSenseSource(recording=db3))
+    assert len(read) >= len(frames) - 2
+    times = [f.timestamp_s - 0.001 for f in read]
+    errors = [angle_deg(f.gravity, true_gravity(t)) for f, t in zip(read, times) if t >= 3.0]
+    raw = [angle_deg(-accelerometer(t), true_gravity(t)) for t in times if t >= 3.0]
+    assert max(raw) > 8.0
+    assert max(errors) < 2.5

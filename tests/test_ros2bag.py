@@ -229,3 +229,71 @@ def test_point_cloud_without_xyz_floats_or_short_of_data_is_one_line_error():
     with pytest.raises(InputError, match=r"point cloud 5x1 \(point step 16, row step 80\) "
                                          "holds 79 bytes"):
         cloud_points(short, "bag")
+
+
+@pytest.mark.parametrize("united", [True, False])
+def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united):
+    """8 s of a walking wearer's camera (tests/imu_motion.py): the IMU at 200 Hz, as
+    realsense-ros publishes it (one united Imu topic, or accel/sample and gyro/sample
+    apart), 30 depth frames a second. Each frame's gravity, from 3 s on, lies within 2 deg
+    of the truth at its time; the latest accelerometer sample alone was up to 10 deg
+    off."""
+    from imu_motion import accelerometer, angle_deg, gyroscope, true_gravity
+
+    v3 = T["geometry_msgs/msg/Vector3"]
+    camera = type("Camera", (), {"width": 40, "height": 30, "fx": 30.0, "fy": 30.0,
+                                 "cx": 19.5, "cy": 14.5})
+
+    def stamped(t_s: float, msg):
+        msg.header = T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](
+            sec=int(t_s), nanosec=round((t_s % 1) * 1e9)), frame_id="camera_imu_optical_frame")
+        return msg
+
+    def imu(t_s: float, accel, gyro):
+        zero = [0.0, 0.0, 0.0]
+        a, w = accel if accel is not None else zero, gyro if gyro is not None else zero
+        return stamped(t_s, T["sensor_msgs/msg/Imu"](
+            header=None, orientation=T["geometry_msgs/msg/Quaternion"](x=0, y=0, z=0, w=1),
+            orientation_covariance=np.r_[-1.0, np.zeros(8)],
+            angular_velocity=v3(x=w[0], y=w[1], z=w[2]),
+            angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=v3(x=a[0], y=a[1], z=a[2]),
+            linear_acceleration_covariance=np.zeros(9)))
+
+    depth = np.full((30, 40), 1.5)
+    bag, frame_times = tmp_path / "walk", []
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        def add(topic: str, kind: str):
+            return writer.add_connection(topic, kind, typestore=TYPESTORE)
+
+        c_depth, c_info = add(DEPTH, "sensor_msgs/msg/Image"), add(INFO,
+                                                                   "sensor_msgs/msg/CameraInfo")
+        c_accel = add(IMU if united else "/camera/accel/sample", "sensor_msgs/msg/Imu")
+        c_gyro = None if united else add("/camera/gyro/sample", "sensor_msgs/msg/Imu")
+        messages = []
+        for k in range(8 * 200):
+            t = 100.0 + k / 200.0
+            a, w = accelerometer(t - 100.0), gyroscope(t - 100.0)
+            if united:
+                messages.append((t, c_accel, imu(t, a, w), "sensor_msgs/msg/Imu"))
+            else:
+                messages.append((t, c_gyro, imu(t, None, w), "sensor_msgs/msg/Imu"))
+                messages.append((t + 1e-4, c_accel, imu(t + 1e-4, a, None), "sensor_msgs/msg/Imu"))
+        for k in range(8 * 30):
+            t = 100.0 + k / 30.0 + 0.001
+            frame_times.append(t - 100.0)
+            messages.append((t, c_info, stamped(t, info_message(camera, k)),
+                             "sensor_msgs/msg/CameraInfo"))
+            messages.append((t + 1e-5, c_depth, stamped(t, depth_message(depth, k, "32FC1")),
+                             "sensor_msgs/msg/Image"))
+        for t, connection, msg, kind in sorted(messages, key=lambda m: m[0]):
+            writer.write(connection, round(t * 1e9), TYPESTORE.serialize_cdr(msg, kind))
+    source = Ros2BagSource(bag)
+    assert source.gyro_topic == (None if united else "/camera/gyro/sample")
+    frames = list(source)
+    assert len(frames) == len(frame_times)
+    errors = [angle_deg(f.gravity, true_gravity(t)) for f, t in zip(frames, frame_times)
+              if t >= 3.0]
+    raw = [angle_deg(-accelerometer(t), true_gravity(t)) for t in frame_times if t >= 3.0]
+    assert max(raw) > 8.0
+    assert max(errors) < 2.0

@@ -2,15 +2,16 @@
 ``realsense`` extra; Debian's ``libusb-1.0-0``).
 
 :class:`RealSenseSource` streams a live camera (``serial`` to choose one; depth, colour
-aligned to depth and the accelerometer where the camera has one, by default the D435i's
+aligned to depth and the accelerometer and gyroscope where the camera has them, by default the D435i's
 recommended 848x480 at 30 fps) or plays a recording back (``recording``: a ``.bag`` as the
 RealSense Viewer records, or a ``.db3`` as librealsense 2.59+ records) as fast as it is
 read, with the intrinsics, depth units and IMU the recording holds. The RealSense
 post-processing filters a user expects run on the depth, in librealsense's recommended
 order: ``decimation``, ``spatial``, ``temporal``, ``hole-filling``, the spatial and temporal
 ones on disparity as the RealSense Viewer runs them (:func:`filter_chain`). Gravity is the
-opposite of the latest accelerometer sample (at rest it reads +g upwards, in the depth
-optical frame on the D435i).
+opposite of the accelerometer's samples (at rest it reads +g upwards, in the depth
+optical frame on the D435i), steadied by the gyroscope's where the camera or the
+recording has one (:class:`~stairsense.io.imu.GravityFilter`).
 
 :func:`post_processed` runs the same filters on a depth image that did not come from a
 camera (a rendered one, a file's), carried into librealsense by a software device.
@@ -27,6 +28,7 @@ import numpy as np
 from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.stereo import D435_BASELINE_M
+from stairsense.io.imu import GravityFilter
 from stairsense.types import CameraIntrinsics, Frame
 
 FILTERS = ("decimation", "spatial", "temporal", "hole-filling")
@@ -82,6 +84,7 @@ class RealSenseSource:
                                      rs.format.rgb8, self.fps)
             if self._has_accelerometer():  # a D435i; a D435 has none
                 config.enable_stream(rs.stream.accel)
+                config.enable_stream(rs.stream.gyro)
         try:
             if self.recording is None:
                 pipeline.start(config)
@@ -122,17 +125,19 @@ class RealSenseSource:
             pipeline.stop()
 
     def _frames(self, pipeline, align, filters, wait: int) -> Iterator[Frame]:
-        rs, gravity, index = self.rs, None, 0
+        rs, imu, index = self.rs, GravityFilter(), 0
         while True:
             ok, frames = pipeline.try_wait_for_frames(wait)
             if not ok:
                 if self.recording is not None:
                     return  # the end of the recording
                 raise InputError(f"no frame from the camera within {wait} ms", LIVE)
-            accel = frames.first_or_default(rs.stream.accel)
-            if accel:
-                a = accel.as_motion_frame().get_motion_data()
-                gravity = -np.array([a.x, a.y, a.z], dtype=float)
+            for stream, update in ((rs.stream.gyro, imu.gyro), (rs.stream.accel, imu.accel)):
+                sample = frames.first_or_default(stream)
+                if sample:
+                    v = sample.as_motion_frame().get_motion_data()
+                    update(sample.get_timestamp() / 1000.0, [v.x, v.y, v.z])
+            gravity = None if imu.gravity is None else imu.gravity.copy()
             if frames.get_color_frame():
                 frames = align.process(frames)
             depth = frames.get_depth_frame()

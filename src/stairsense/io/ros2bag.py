@@ -4,14 +4,16 @@ A bag is a rosbag2 folder (``metadata.yaml`` with sqlite3 ``.db3`` or ``.mcap`` 
 or a single ``.mcap`` / ``.db3`` file. Frames come from a ``sensor_msgs/msg/Image`` depth
 topic (encoding ``16UC1``: millimetres, or ``32FC1``: metres; 0 or NaN = no measurement)
 with the latest ``sensor_msgs/msg/CameraInfo`` before each image (intrinsics from ``k``)
-and, when the bag has one, the latest ``sensor_msgs/msg/Imu``: gravity is the opposite
-of its ``linear_acceleration`` (an accelerometer at rest reads +g upwards), taken in the
-camera frame (as in a RealSense's IMU optical frame, which is aligned with its depth
-optical frame), and the latest rgb8 / bgr8 ``Image`` of the depth image's size as its
+and, when the bag has one, gravity from its ``sensor_msgs/msg/Imu`` messages up to the
+image: the opposite of their ``linear_acceleration`` (an accelerometer at rest reads +g
+upwards), steadied by their ``angular_velocity`` where they carry one (a united IMU
+topic, or a separate Imu topic named "gyro" as realsense-ros publishes;
+:class:`~stairsense.io.imu.GravityFilter`), taken in the camera frame (as in a
+RealSense's IMU optical frame, which is aligned with its depth optical frame), and the latest rgb8 / bgr8 ``Image`` of the depth image's size as its
 registered colour (e.g. realsense-ros with ``align_depth``). Topics not given are found by
 type (an Image topic of a depth encoding, preferring names with "depth"; the CameraInfo
-topic of the same namespace; any Imu, preferring "accel"; a colour Image, preferring
-"color").
+topic of the same namespace; any Imu, preferring "accel", and another named "gyro"; a
+colour Image, preferring "color").
 
 A bag without a depth Image topic (or with ``cloud_topic`` given) gives the point clouds
 of a ``sensor_msgs/msg/PointCloud2`` topic instead (a LiDAR's, preferring names with
@@ -34,6 +36,7 @@ import numpy as np
 from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.frames import camera_from_lidar
+from stairsense.io.imu import GravityFilter
 from stairsense.types import CameraIntrinsics, Frame
 
 IMAGE, CAMERA_INFO, IMU = "sensor_msgs/msg/Image", "sensor_msgs/msg/CameraInfo", "sensor_msgs/msg/Imu"
@@ -149,6 +152,10 @@ class Ros2BagSource:
                 frames_topic = self.depth_topic
                 expected = ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
                             (self.imu_topic, IMU), (self.color_topic, IMAGE))
+            # A separate gyroscope topic (realsense-ros without unite_imu_method).
+            self.gyro_topic = min((t for t, m in topics.items()
+                                   if m == IMU and t != self.imu_topic and "gyro" in t.lower()),
+                                  default=None)
             for topic, msgtype in expected:
                 if topic is not None and topics.get(topic) != msgtype:
                     found = topics.get(topic)
@@ -203,10 +210,10 @@ class Ros2BagSource:
         return found[0] if found else None
 
     def __iter__(self) -> Iterator[Frame]:
-        topics = {self.depth_topic, self.info_topic, self.imu_topic, self.color_topic,
-                  self.cloud_topic} - {None}
+        topics = {self.depth_topic, self.info_topic, self.imu_topic, self.gyro_topic,
+                  self.color_topic, self.cloud_topic} - {None}
         camera, gravity, color, index = None, None, None, 0
-        imu_frame = None
+        imu_frame, imu = None, GravityFilter()
         with self._open() as reader:
             connections = [c for c in reader.connections if c.topic in topics]
             try:
@@ -214,10 +221,17 @@ class Ros2BagSource:
                     msg = reader.deserialize(raw, connection.msgtype)
                     if connection.topic == self.info_topic:
                         camera = msg
-                    elif connection.topic == self.imu_topic:
-                        a = msg.linear_acceleration
-                        gravity = -np.array([a.x, a.y, a.z], dtype=float)
-                        imu_frame = msg.header.frame_id
+                    elif connection.topic in (self.imu_topic, self.gyro_topic):
+                        t_s = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+                        w = msg.angular_velocity
+                        rate = np.array([w.x, w.y, w.z], dtype=float)
+                        if rate.any():  # exactly zero: an accelerometer's message
+                            imu.gyro(t_s, rate)
+                        if connection.topic == self.imu_topic:
+                            a = msg.linear_acceleration
+                            imu.accel(t_s, [a.x, a.y, a.z])
+                            gravity = None if imu.gravity is None else imu.gravity.copy()
+                            imu_frame = msg.header.frame_id
                     elif connection.topic == self.color_topic:
                         color = msg
                     elif connection.topic == self.cloud_topic:
