@@ -1254,6 +1254,25 @@ def test_low_power_424x240_bench_seat_filling_the_view_is_no_flight():
     assert report.label == "none", report.stairs
 
 
+@pytest.mark.parametrize("seed,index,label", [(2026, 280, "up"), (2026, 57, "up"),
+                                               (77, 13, "none"), (77, 108, "none")])
+def test_low_power_424x240_flat_test_spans_as_many_image_rows_as_at_848x480(seed, index,
+                                                                            label):
+    """424x240 frames (the D435's low-power mode: one image row per grid row, twice the
+    range noise per pixel of 848x480). Two flights up, 1.07 m (a landing, 11 cm risers)
+    and 2.25 m away (a spiral), were "none": with row differences over two image rows,
+    their treads' advance was lost in the noise; over four, as at 848x480, they are found,
+    the first step within 3 cm and the riser within 1.2 cm. Furniture 3.1 m away and a
+    bookshelf 2.9 m away were a step up; they are none."""
+    sim, report = detect_rendered(seed, index, camera="d435-424x240")
+    assert sim.truth.label == report.label == label
+    if label == "up":
+        assert report.stairs.first_step.distance_m == pytest.approx(
+            sim.truth.stairs.first_step.distance_m, abs=0.03)
+        assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                             abs=0.012)
+
+
 def test_low_power_424x240_bench_seat_over_the_floor_is_no_flight_with_a_tread_unseen():
     """Benchmark scene 167 (seed 2026) in the 424x240 mode: a bench 2.9 m before a camera
     1.17 m high. Its seat, 0.42 m up, and its back, a rise higher, passed for the second

@@ -167,6 +167,7 @@ SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
 # in the rest).
 RISER_CORE = (0.15, 0.85)
+FLAT_SPAN_PX = 4  # image rows a flat test's row difference spans at least (see detect)
 LOOSE_JUMP_RANGE_M = 3.0  # nosing jumps short of 10 % of the range count up to here
 LEVEL_EDGE_SLOPE = float(np.tan(np.radians(2.0)))  # see _level_edge
 # Non-flat points in one floor cell spanning more height than three risers (with noise)
@@ -295,6 +296,7 @@ class GeometricDetector:
             cam = np.ascontiguousarray(rings[::rs, ::cs])
             # sigma along the ray (m) at z-depths z (m): a LiDAR's is one figure.
             range_sigma = functools.partial(np.full_like, fill_value=self.lidar_range_sigma_m)
+            flat_gap = 1
         else:
             image = frame_depth_image(frame)  # any other cloud becomes a range image
             if image is None:
@@ -306,6 +308,12 @@ class GeometricDetector:
             rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
             cam = clear_copied_depth(grid_points(depth, intrinsics, rs, cs))
             range_sigma = functools.partial(stereo_depth_sigma_m, fx_px=intrinsics.fx)
+            # The flat test's row differences span FLAT_SPAN_PX image rows whatever the
+            # resolution: a stereo camera's range noise per pixel grows as its focal length
+            # shrinks, as fast as a surface's advance per pixel does, so that a shorter span
+            # (a 424x240 image, one image row per grid row) would halve the advance against
+            # the noise.
+            flat_gap = max(1, round(FLAT_SPAN_PX / (2 * rs)))
         valid = np.isfinite(cam[..., 2])
         if valid.sum() < 0.05 * valid.size:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")
@@ -340,8 +348,12 @@ class GeometricDetector:
             sigma_xy = sigma_per_range * horizontal
             # Python floats: a NumPy float64 scalar would make float64 copies of the grids.
             flat_slope = float(np.tan(np.radians(self.flat_slope_deg)))
-            flat = (valid & (d_z < flat_slope * d_xy + self.flat_noise_sigmas * sigma_h)
-                    & (d_xy > self.flat_min_advance_sigmas * sigma_xy))
+            flat_xy, flat_z = d_xy, d_z
+            if flat_gap > 1:
+                wide = row_differences(pts, flat_gap)
+                flat_xy, flat_z = _norm_xy(wide), np.abs(wide[..., 2])
+            flat = (valid & (flat_z < flat_slope * flat_xy + self.flat_noise_sigmas * sigma_h)
+                    & (flat_xy > self.flat_min_advance_sigmas * sigma_xy))
             vertical = valid & (d_xy < float(np.tan(np.radians(self.vertical_slope_deg))) * d_z)
         steep = valid & ~flat  # risers, walls, obstacles: what is not walked on
         lap("surfaces")
