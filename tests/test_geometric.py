@@ -17,6 +17,7 @@ from stairsense.methods.geometric import (
     _densest_per_group,
     _edge_lines,
     _flight_width_m,
+    _regular_chain,
 )
 from stairsense.sim import generate, scenes
 from stairsense.sim.render import CameraPose, Renderer
@@ -1252,6 +1253,30 @@ def test_low_power_424x240_bench_seat_filling_the_view_is_no_flight():
     sim, report = detect_rendered(2026, 138, camera="d435-424x240")
     assert sim.truth.label == "none"
     assert report.label == "none", report.stairs
+
+
+def test_stray_levels_half_way_between_treads_do_not_halve_the_rise():
+    """Levels of a flight up (20 cm risers) and two strays half-way between its upper
+    treads (55 and 82 points against the 369-3844 of the treads beside them): half the
+    rise fills more steps, but the chain of the whole rise, which leaves out only the
+    strays, stands. A flight down whose lower floor holds most points keeps its every
+    level (the tread left out by twice the rise holds 1182 points)."""
+    def support(i, j):  # every step seen in 50 columns
+        return 50
+
+    up = _regular_chain(np.array([0.0, 0.183, 0.385, 0.49, 0.589, 0.692]),
+                        np.array([10000, 3844, 1724, 55, 369, 82]), 0, 1, 0.07, 0.24,
+                        support, 4)
+    assert up == [(0, 0), (1, 1), (2, 2), (4, 3)]
+    down = _regular_chain(np.array([-0.456, -0.338, -0.228, -0.115, 0.0]),
+                          np.array([16818, 629, 655, 1182, 21460]), 4, -1, 0.07, 0.24,
+                          support, 4)
+    assert down == [(4, 0), (3, 1), (2, 2), (1, 3), (0, 4)]
+    sim, report = detect_rendered(2026, 194, camera="d435-424x240")
+    assert report.label == sim.truth.label == "up"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 4
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.012)
 
 
 @pytest.mark.parametrize("seed,index,label", [(2026, 280, "up"), (2026, 57, "up"),

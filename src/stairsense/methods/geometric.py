@@ -167,6 +167,7 @@ SIDEWAYS_DROP_M = 0.05  # least drop over an edge that runs away from the camera
 # The part of a riser's height band its points are taken from (nosings and treads lie
 # in the rest).
 RISER_CORE = (0.15, 0.85)
+HALF_RISE_SHARE = 0.3  # see _regular_chain
 FLAT_SPAN_PX = 4  # image rows a flat test's row difference spans at least (see detect)
 LOOSE_JUMP_RANGE_M = 3.0  # nosing jumps short of 10 % of the range count up to here
 LEVEL_EDGE_SLOPE = float(np.tan(np.radians(2.0)))  # see _level_edge
@@ -2334,15 +2335,19 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
     the first k up to ``MAX_UNSEEN_FIRST_EDGES`` + 1 followed by the next two, the steps
     before it gaps). The chain with most steps less 0.75 per gap wins
     (so that R / 2, which fills every other step, never does), then the one with most
-    ``support(i, j)`` summed over its steps. Returns ``(level index, k)`` pairs, start
-    first; just the start when no chain has ``min_support``."""
+    ``support(i, j)`` summed over its steps; but the chain of twice the winner's rise
+    replaces it where it keeps the winner's other levels and each level it leaves out is
+    a stray (under HALF_RISE_SHARE of the points of the weaker of its neighbours). Returns
+    ``(level index, k)`` pairs, start first; just the start when no chain has
+    ``min_support``."""
     above = sign * (heights - heights[start])
     candidates = {float(d) for d in above if min_rise <= d <= max_rise}
     for i in np.flatnonzero(above > 0):
         for j in np.flatnonzero(above > above[i]):
             if min_rise <= above[j] - above[i] <= max_rise:
                 candidates.add(float(above[j] - above[i]))
-    best, best_score = [(start, 0)], (0.0, 0)
+    best, best_score, best_rise = [(start, 0)], (0.0, 0), None
+    chains = {}
     for rise in sorted(candidates):
         k = np.rint(above / rise).astype(int)
         ok = (k >= 1) & (np.abs(above - k * rise) <= max(0.025, 0.15 * rise))
@@ -2366,8 +2371,25 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
             chain.append((by_k[step], step))
             step += 1
         score = (len(chain) - 1 - 0.75 * gaps, total)
-        if total >= min_support and score > best_score:
-            best, best_score = chain, score
+        if total >= min_support:
+            chains[rise] = chain
+            if score > best_score:
+                best, best_score, best_rise = chain, score, rise
+    if best_rise is None:
+        return best
+    # Half the rise wins where stray levels (a few dozen points half-way between treads)
+    # fill the odd steps: the chain of twice the rise, if it keeps the rest, stands where
+    # each level it leaves out holds under HALF_RISE_SHARE of the points of the weaker of
+    # its neighbours in the chain.
+    indices = [j for j, _ in best]
+    for rise, chain in chains.items():
+        own = {j for j, _ in chain}
+        doubled = abs(rise - 2 * best_rise) <= 0.15 * best_rise
+        if not doubled or len(chain) < 3 or not own <= set(indices):
+            continue
+        if all(counts[j] < HALF_RISE_SHARE * min(counts[i] for i in indices[n - 1:n + 2:2])
+               for n, j in enumerate(indices) if j not in own):
+            return chain
     return best
 
 
