@@ -2,8 +2,8 @@
 ``realsense`` extra; Debian's ``libusb-1.0-0``).
 
 :class:`RealSenseSource` streams a live camera (``serial`` to choose one; depth, colour
-aligned to depth and the accelerometer and gyroscope where the camera has them, by default the D435i's
-recommended 848x480 at 30 fps) or plays a recording back (``recording``: a ``.bag`` as the
+aligned to depth and the accelerometer and gyroscope where the camera has them, by
+default the D435i's recommended 848x480 at 30 fps) or plays a recording back (``recording``: a ``.bag`` as the
 RealSense Viewer records, or a ``.db3`` as librealsense 2.59+ records) as fast as it is
 read, with the intrinsics, depth units and IMU the recording holds. The RealSense
 post-processing filters a user expects run on the depth, in librealsense's recommended

@@ -9,9 +9,10 @@ image: the opposite of their ``linear_acceleration`` (an accelerometer at rest r
 upwards), steadied by their ``angular_velocity`` where they carry one (a united IMU
 topic, or a separate Imu topic named "gyro" as realsense-ros publishes;
 :class:`~stairsense.io.imu.GravityFilter`), taken in the camera frame (as in a
-RealSense's IMU optical frame, which is aligned with its depth optical frame), and the latest rgb8 / bgr8 ``Image`` of the depth image's size as its
-registered colour (e.g. realsense-ros with ``align_depth``). Topics not given are found by
-type (an Image topic of a depth encoding, preferring names with "depth"; the CameraInfo
+RealSense's IMU optical frame, which is aligned with its depth optical frame), and the
+latest rgb8 / bgr8 ``Image`` of the depth image's size as its registered colour (e.g.
+realsense-ros with ``align_depth``). Topics not given are found by type (an Image topic
+of a depth encoding, preferring names with "depth"; the CameraInfo
 topic of the same namespace; any Imu, preferring "accel", and another named "gyro"; a
 colour Image, preferring "color").
 
