@@ -231,13 +231,14 @@ def test_point_cloud_without_xyz_floats_or_short_of_data_is_one_line_error():
         cloud_points(short, "bag")
 
 
-@pytest.mark.parametrize("united", [True, False])
-def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united):
+@pytest.mark.parametrize("united, gyro_name", [(True, None), (False, "/camera/gyro/sample"),
+                                               (False, "/camera/rate")])
+def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united, gyro_name):
     """8 s of a walking wearer's camera (tests/imu_motion.py): the IMU at 200 Hz, as
     realsense-ros publishes it (one united Imu topic, or accel/sample and gyro/sample
-    apart), 30 depth frames a second. Each frame's gravity, from 3 s on, lies within 2 deg
-    of the truth at its time; the latest accelerometer sample alone was up to 10 deg
-    off."""
+    apart; a gyroscope topic of another name is given), 30 depth frames a second. Each
+    frame's gravity, from 3 s on, lies within 2 deg of the truth at its time; the latest
+    accelerometer sample alone was up to 10 deg off."""
     from imu_motion import accelerometer, angle_deg, gyroscope, true_gravity
 
     v3 = T["geometry_msgs/msg/Vector3"]
@@ -269,7 +270,7 @@ def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united):
         c_depth, c_info = add(DEPTH, "sensor_msgs/msg/Image"), add(INFO,
                                                                    "sensor_msgs/msg/CameraInfo")
         c_accel = add(IMU if united else "/camera/accel/sample", "sensor_msgs/msg/Imu")
-        c_gyro = None if united else add("/camera/gyro/sample", "sensor_msgs/msg/Imu")
+        c_gyro = None if united else add(gyro_name, "sensor_msgs/msg/Imu")
         messages = []
         for k in range(8 * 200):
             t = 100.0 + k / 200.0
@@ -288,8 +289,9 @@ def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united):
                              "sensor_msgs/msg/Image"))
         for t, connection, msg, kind in sorted(messages, key=lambda m: m[0]):
             writer.write(connection, round(t * 1e9), TYPESTORE.serialize_cdr(msg, kind))
-    source = Ros2BagSource(bag)
-    assert source.gyro_topic == (None if united else "/camera/gyro/sample")
+    given = gyro_name if gyro_name is not None and "gyro" not in gyro_name else None
+    source = Ros2BagSource(bag, gyro_topic=given)
+    assert source.gyro_topic == gyro_name
     frames = list(source)
     assert len(frames) == len(frame_times)
     errors = [angle_deg(f.gravity, true_gravity(t)) for f, t in zip(frames, frame_times)
@@ -297,3 +299,9 @@ def test_walking_imu_is_steadied_by_its_gyroscope(tmp_path, united):
     raw = [angle_deg(-accelerometer(t), true_gravity(t)) for t in frame_times if t >= 3.0]
     assert max(raw) > 8.0
     assert max(errors) < 2.0
+    if given is not None:
+        assert main(["run", str(bag), "--gyro-topic", given, "--no-progress"]) == 0
+        with pytest.raises(InputError, match="topic /camera/depth/camera_info is "
+                                             "sensor_msgs/msg/CameraInfo, expected "
+                                             "sensor_msgs/msg/Imu"):
+            Ros2BagSource(bag, gyro_topic=INFO)

@@ -6,6 +6,7 @@ accelerometer; ``--rs-mode``, ``--rs-filters``, ``--no-color``), a RealSense rec
 (``.bag``, ``.db3``, played back by librealsense as fast as it is read), a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
 file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``, or a LiDAR's ``PointCloud2``;
 topics found by type or given with ``--depth-topic``, ``--info-topic``, ``--imu-topic``,
+``--gyro-topic``,
 ``--cloud-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
 ``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
 (``.txt`` / ``.list``: ``depth_path [camera_path]`` a line), one frame file, or
@@ -44,6 +45,7 @@ from stairsense.io._files import write_json
 from stairsense.io.sinks import JsonlSink, OverlaySink, SummarySink
 from stairsense.io.sources import open_source
 
+TOPICS = ("depth", "info", "imu", "gyro", "color", "cloud")  # ROS 2 bag topic options
 NAME = "run"
 HELP = "run a method over a folder, list, file or simulated sequence of frames"
 DEFAULT_SIM_FRAMES = 90
@@ -86,10 +88,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "surfaces beyond the floor's end, false drop-offs: leave it off)")
     parser.add_argument("--no-color", action="store_true",
                         help="live RealSense: no colour stream")
-    for name in ("depth", "info", "imu", "color", "cloud"):
+    for name in TOPICS:
         kind = {"depth": "the depth Image", "info": "its CameraInfo", "imu": "the Imu",
-                "color": "the colour Image", "cloud": "the PointCloud2 (in place of depth "
-                "images)"}[name]
+                "gyro": "a separate gyroscope's Imu", "color": "the colour Image",
+                "cloud": "the PointCloud2 (in place of depth images)"}[name]
         parser.add_argument(f"--{name}-topic", metavar="TOPIC",
                             help=f"ROS 2 bag: {kind} topic (default: found by type)")
     parser.add_argument("--no-progress", action="store_true",
@@ -112,8 +114,7 @@ def realsense_options(args: argparse.Namespace) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     detector = build_detectors([args.method], args.model)[args.method]
-    topics = {f"{k}_topic": getattr(args, f"{k}_topic")
-              for k in ("depth", "info", "imu", "color", "cloud")
+    topics = {f"{k}_topic": getattr(args, f"{k}_topic") for k in TOPICS
               if getattr(args, f"{k}_topic") is not None}
     source = open_source(args.source, camera=args.camera, n=args.n, seed=args.seed,
                          topics=topics, realsense=realsense_options(args),

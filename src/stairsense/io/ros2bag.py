@@ -121,7 +121,7 @@ class Ros2BagSource:
 
     def __init__(self, path, depth_topic: str | None = None, info_topic: str | None = None,
                  imu_topic: str | None = None, color_topic: str | None = None,
-                 cloud_topic: str | None = None):
+                 cloud_topic: str | None = None, gyro_topic: str | None = None):
         self.path = Path(path)
         self._any_reader = require("rosbags.highlevel", "ROS 2 bags", "ros").AnyReader
         typesys = require("rosbags.typesys", "ROS 2 bags", "ros")
@@ -154,10 +154,10 @@ class Ros2BagSource:
                 expected = ((self.depth_topic, IMAGE), (self.info_topic, CAMERA_INFO),
                             (self.imu_topic, IMU), (self.color_topic, IMAGE))
             # A separate gyroscope topic (realsense-ros without unite_imu_method).
-            self.gyro_topic = min((t for t, m in topics.items()
-                                   if m == IMU and t != self.imu_topic and "gyro" in t.lower()),
-                                  default=None)
-            for topic, msgtype in expected:
+            self.gyro_topic = gyro_topic or min(
+                (t for t, m in topics.items()
+                 if m == IMU and t != self.imu_topic and "gyro" in t.lower()), default=None)
+            for topic, msgtype in (*expected, (self.gyro_topic, IMU)):
                 if topic is not None and topics.get(topic) != msgtype:
                     found = topics.get(topic)
                     raise InputError(f"topic {topic} is {'missing' if found is None else found}"
