@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stairsense.geometry.frames import gravity_from_rotation, rotation_from_pitch_roll
-from stairsense.geometry.gravity import estimate_up, grid_up, plane_refined_up
+from stairsense.geometry.gravity import estimate_up, grid_up, imu_refined_up, plane_refined_up
 from stairsense.geometry.organized import grid_points, grid_steps, smooth_along_rows
 from stairsense.methods.geometric import GeometricDetector
 from stairsense.sim import generate
@@ -156,3 +156,21 @@ def test_gravity_in_twice_the_noise_from_the_floors_plane():
     report = GeometricDetector().detect(sim.frame)
     assert report.label == sim.truth.label == "up"
     assert report.stairs.num_steps == sim.truth.stairs.num_steps == 4
+
+
+def test_imu_gravity_off_by_6_deg_is_refined_by_the_floors_plane():
+    """Benchmark frame 406 (seed 2026): its IMU turned 6 deg (as an accelerometer read in
+    motion can be) is refined by the floor's plane to within 1 deg of the true gravity;
+    the IMU as it is (about 1 deg off, under the 1.5 deg the plane needs to turn it) stays
+    as it is."""
+    from stairsense.eval.perturb import with_gravity_error
+
+    sim = generate.render_frame(2026, 406, "mixed")
+    grid = grid_points(sim.frame.depth_m, sim.frame.intrinsics,
+                       *grid_steps(sim.frame.depth_m.shape, 240, 212))
+    true_up = -np.asarray(sim.truth.extra["truth"]["gravity_true"])
+    off = with_gravity_error(sim.frame, 6.0, np.random.default_rng(1)).gravity
+    assert _angle_deg(-np.asarray(off), true_up) > 4.5
+    assert _angle_deg(imu_refined_up(off, grid), true_up) < 1.0
+    as_is = imu_refined_up(sim.frame.gravity, grid)
+    assert _angle_deg(as_is, -np.asarray(sim.frame.gravity)) < 1e-9

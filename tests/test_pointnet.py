@@ -151,6 +151,25 @@ def test_prepare_cloud_gives_a_fixed_size_cloud_in_the_unit_ball():
     assert np.ptp(np.percentile(floor[:, 2], [10, 90])) < 0.05
 
 
+def test_levelled_cloud_of_a_depth_image_stays_level_with_its_imu_6_deg_off():
+    """Benchmark frame 14 (seed 2026), a bare floor seen from 0.91 m: levelled with its
+    IMU 6 deg off (an accelerometer read in motion), the floor's points within 3 m still
+    lie within 5 cm of one height (10th to 90th percentile), as with the IMU as it is:
+    the IMU's gravity is refined by the floor's plane. Tilted by 6 deg they would spread
+    over 20 cm."""
+    from stairsense.eval.perturb import with_gravity_error
+    from stairsense.sim import generate
+
+    sim = generate.render_frame(2026, 14, "mixed")
+    assert sim.truth.extra["truth"]["family"] == "floor"
+    off = with_gravity_error(sim.frame, 6.0, np.random.default_rng(1))
+    for frame in (sim.frame, off):
+        cloud = voxel_cloud(frame, CloudParams(level=True)).points
+        near = cloud[np.hypot(cloud[:, 0], cloud[:, 1]) < 3.0]
+        assert len(near) > 200
+        assert np.ptp(np.percentile(near[:, 2], [10, 90])) < 0.05
+
+
 def test_too_few_points_or_no_gravity_give_none_not_an_error(tmp_path):
     model_path = shipped_model_path(SHIPPED_MODEL)
     detector = PointNetDetector(model_path)

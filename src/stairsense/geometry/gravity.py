@@ -81,16 +81,32 @@ def estimate_up(normals: np.ndarray, inlier_deg: float = 8.0, candidates: int = 
     return best.astype(float), support
 
 
+def _half_grid_normals(grid: np.ndarray, smooth_px: int) -> tuple[np.ndarray, np.ndarray]:
+    """The half-resolution grid of an organized (h, w, 3) point grid (rows smoothed over
+    ``smooth_px`` points first, 1 for a grid already smoothed) and its normals: every other
+    point's normal, from its neighbours two points away along the rows and columns."""
+    smoothed = smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid
+    half = smoothed[::2, ::2]
+    return half, grid_normals(half, 1)
+
+
+def imu_refined_up(gravity, grid: np.ndarray, smooth_px: int = 5) -> np.ndarray:
+    """Minus the unit IMU ``gravity`` (camera frame), refined by the plane of the most
+    common height of the organized (h, w, 3) ``grid`` (:func:`plane_refined_up`: turned
+    where the plane lies 1.5-12 deg off it): an accelerometer read in motion can be
+    several degrees off."""
+    up = -np.asarray(gravity, dtype=float)
+    up /= np.linalg.norm(up)
+    half, normals = _half_grid_normals(grid, smooth_px)
+    return plane_refined_up(half[::2, ::2].reshape(-1, 3), normals[::2, ::2].reshape(-1, 3), up)
+
+
 def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     """The up direction (unit, camera frame) of an organized (h, w, 3) point grid by
     :func:`estimate_up` over its normals (rows smoothed over ``smooth_px`` points first,
     1 for a grid already smoothed; every other normal voting); None when no plausible
     floor is seen."""
-    smoothed = smooth_along_rows(grid, smooth_px) if smooth_px > 1 else grid
-    # Every other point's normal, from its neighbours two points away along the rows and
-    # columns: the normals of the half-resolution grid.
-    half = smoothed[::2, ::2]
-    normals = grid_normals(half, 1)
+    half, normals = _half_grid_normals(grid, smooth_px)
     up = estimate_up(normals.reshape(-1, 3))[0]
     if up is None:
         return None

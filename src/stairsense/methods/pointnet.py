@@ -12,7 +12,9 @@ Pre-processing (:func:`prepare_cloud`), numpy only:
    at most ``half_width_m`` to either side. The paper's variant measures both in the
    camera frame (z ahead, x aside). The *levelled* variant (``level=True``) first rotates
    the cloud into gravity-aligned axes (x forward, y left, z up, the SPEC floor frame's
-   axes): gravity from the IMU, or estimated from the floor's normals without one.
+   axes): gravity from the IMU refined by the plane of the floor where a depth image
+   shows one (:func:`stairsense.geometry.gravity.imu_refined_up`: an IMU a few degrees
+   off tilts the whole cloud), or estimated from the floor's normals without one.
 3. **Voxel down-sampling**: one point per occupied voxel of ``voxel_size_m``, at the
    centroid of its points (:func:`stairsense.geometry.voxel_downsample`).
 4. **Fixed size**: ``points`` of the voxel points drawn at random without replacement, or
@@ -41,7 +43,7 @@ import numpy as np
 from stairsense._extras import require
 from stairsense.errors import InputError
 from stairsense.geometry.frames import floor_from_camera_rotation
-from stairsense.geometry.gravity import frame_up
+from stairsense.geometry.gravity import frame_up, imu_refined_up
 from stairsense.geometry.organized import (
     clear_copied_depth,
     frame_depth_image,
@@ -175,6 +177,9 @@ def voxel_cloud(frame: Frame, params: CloudParams) -> PreparedCloud:
     rotation, gravity = None, None
     if params.level:
         up, gravity = frame_up(frame.gravity, grid)
+        if gravity == "imu" and grid is not None:
+            # A levelled cloud is only as level as its gravity.
+            up = imu_refined_up(frame.gravity, grid)
         if up is None:
             return PreparedCloud(None, reason="no gravity and no floor to estimate it from: "
                                               "the levelled variant cannot level the cloud")
