@@ -309,12 +309,13 @@ class GeometricDetector:
             rs, cs = grid_steps((h, w), self.grid_rows, self.grid_cols)
             cam = clear_copied_depth(grid_points(depth, intrinsics, rs, cs))
             range_sigma = functools.partial(stereo_depth_sigma_m, fx_px=intrinsics.fx)
-            # The flat test's row differences span FLAT_SPAN_PX image rows whatever the
-            # resolution: a stereo camera's range noise per pixel grows as its focal length
-            # shrinks, as fast as a surface's advance per pixel does, so that a shorter span
-            # (a 424x240 image, one image row per grid row) would halve the advance against
-            # the noise.
-            flat_gap = max(1, round(FLAT_SPAN_PX / (2 * rs)))
+            # The flat test's row differences span FLAT_SPAN_PX of the camera's image rows
+            # whatever its resolution: a stereo camera's range noise per pixel grows as
+            # its focal length shrinks, as fast as a surface's advance per pixel does, so
+            # that a shorter span (a 424x240 image, one image row per grid row) would halve
+            # the advance against the noise. (A cloud's range image has virtual pixels:
+            # its points keep their own camera's noise.)
+            flat_gap = max(1, round(FLAT_SPAN_PX / (2 * rs))) if frame.is_organized else 1
         valid = np.isfinite(cam[..., 2])
         if valid.sum() < 0.05 * valid.size:
             return none(f"only {valid.mean():.0%} of the depth pixels are valid")

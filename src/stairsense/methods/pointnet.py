@@ -177,7 +177,7 @@ def voxel_cloud(frame: Frame, params: CloudParams) -> PreparedCloud:
     rotation, gravity = None, None
     if params.level:
         up, gravity = frame_up(frame.gravity, grid)
-        if gravity == "imu" and grid is not None:
+        if gravity == "imu" and frame.is_organized:
             # A levelled cloud is only as level as its gravity.
             up = imu_refined_up(frame.gravity, grid)
         if up is None:
