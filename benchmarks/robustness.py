@@ -5,8 +5,8 @@ or sensor model would change them.
 
 Runs the method on every frame of a simulator folder as it is and under each perturbation
 of :data:`stairsense.eval.perturb.PERTURBATIONS` (a rolled camera, a mirrored scene, no
-IMU or one a few degrees off, more noise, disparity ripples, disparity layers, holes, a shorter range, and librealsense's decimation, spatial and
-hole-filling filters), scored against the same truth (a mirrored frame's headings
+IMU or one a few degrees off, more noise, disparity ripples, disparity layers, holes, a
+shorter range, and librealsense's decimation, spatial and hole-filling filters), scored against the same truth (a mirrored frame's headings
 mirrored), and prints one Markdown row
 per perturbation: accuracy, false alarms, recall up / down, exact step counts, riser MAE
 up / down and first-step distance MAE within 3 m. Each frame's random draws (roll sign,

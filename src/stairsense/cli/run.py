@@ -6,8 +6,7 @@ accelerometer; ``--rs-mode``, ``--rs-filters``, ``--no-color``), a RealSense rec
 (``.bag``, ``.db3``, played back by librealsense as fast as it is read), a ROS 2 bag (a rosbag2 folder with ``metadata.yaml``, an ``.mcap`` or ``.db3``
 file: depth ``Image`` 16UC1 / 32FC1, ``CameraInfo``, ``Imu``, or a LiDAR's ``PointCloud2``;
 topics found by type or given with ``--depth-topic``, ``--info-topic``, ``--imu-topic``,
-``--gyro-topic``,
-``--cloud-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
+``--gyro-topic``, ``--cloud-topic``), a folder of frames (depth images with their ``<stem>.camera.json``, ``.pcd`` /
 ``.ply`` clouds, PCL ``*_depth.pclzf`` frames; sorted by name), an input list file
 (``.txt`` / ``.list``: ``depth_path [camera_path]`` a line), one frame file, or
 ``sim:PRESET`` (``--n`` frames rendered by the simulator; ``sim:walk-up`` and

@@ -31,6 +31,7 @@ from dataclasses import replace
 
 import cv2
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from stairsense.errors import InputError
 from stairsense.geometry import normalized_coordinates
@@ -114,9 +115,7 @@ def with_gravity_error(frame: Frame, error_deg: float, rng: np.random.Generator)
     a, b = np.linalg.svd(g[None, :])[2][1:]  # an orthonormal basis perpendicular to g
     phi = rng.uniform(0.0, 2.0 * np.pi)
     axis = np.cos(phi) * a + np.sin(phi) * b
-    t = np.radians(error_deg)
-    # Rodrigues' rotation of g about an axis perpendicular to it.
-    turned = np.cos(t) * g + np.sin(t) * np.cross(axis, g)
+    turned = Rotation.from_rotvec(np.radians(error_deg) * axis).apply(g)
     return _with(frame, frame.depth_m, gravity=turned)
 
 

@@ -90,6 +90,14 @@ def _half_grid_normals(grid: np.ndarray, smooth_px: int) -> tuple[np.ndarray, np
     return half, grid_normals(half, 1)
 
 
+def _grid_plane_refined_up(half: np.ndarray, normals: np.ndarray, up: np.ndarray
+                           ) -> np.ndarray:
+    """:func:`plane_refined_up` over every other point of the half-resolution grid and its
+    normals (:func:`_half_grid_normals`): plenty for one plane, and cheap."""
+    return plane_refined_up(half[::2, ::2].reshape(-1, 3), normals[::2, ::2].reshape(-1, 3),
+                            up)
+
+
 def imu_refined_up(gravity, grid: np.ndarray, smooth_px: int = 5) -> np.ndarray:
     """Minus the unit IMU ``gravity`` (camera frame), refined by the plane of the most
     common height of the organized (h, w, 3) ``grid`` (:func:`plane_refined_up`: turned
@@ -97,8 +105,7 @@ def imu_refined_up(gravity, grid: np.ndarray, smooth_px: int = 5) -> np.ndarray:
     several degrees off."""
     up = -np.asarray(gravity, dtype=float)
     up /= np.linalg.norm(up)
-    half, normals = _half_grid_normals(grid, smooth_px)
-    return plane_refined_up(half[::2, ::2].reshape(-1, 3), normals[::2, ::2].reshape(-1, 3), up)
+    return _grid_plane_refined_up(*_half_grid_normals(grid, smooth_px), up)
 
 
 def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
@@ -110,9 +117,7 @@ def grid_up(grid: np.ndarray, smooth_px: int = 5) -> np.ndarray | None:
     up = estimate_up(normals.reshape(-1, 3))[0]
     if up is None:
         return None
-    # Every fourth point in each direction: plenty for one plane, and cheap.
-    return plane_refined_up(half[::2, ::2].reshape(-1, 3),
-                            normals[::2, ::2].reshape(-1, 3), up)
+    return _grid_plane_refined_up(half, normals, up)
 
 
 def plane_refined_up(points: np.ndarray, normals: np.ndarray, up: np.ndarray,

@@ -17,6 +17,7 @@ forward); an accelerometer at rest reads +g upwards, so gravity (down) is minus 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 def _unit(v) -> np.ndarray | None:
@@ -33,7 +34,8 @@ class GravityFilter:
     longer silence between samples restarts the estimate from the next accelerometer
     sample. Feed samples in time order with :meth:`accel` (m/s^2) and :meth:`gyro`
     (rad/s); a sample no later than the one before of its kind is skipped (seen already).
-    :attr:`gravity` is the estimate (None before the first accelerometer sample).
+    :attr:`gravity` is the estimate (None before the first accelerometer sample), a new
+    array at each change (never changed in place: a frame may keep it).
     """
 
     def __init__(self, time_constant_s: float = 1.0, max_gap_s: float = 0.5):
@@ -51,17 +53,10 @@ class GravityFilter:
             return  # a sample seen already (a frameset repeating the latest) or out of order
         last, self._gyro_t = self._gyro_t, t_s
         w = np.asarray(rate_rad_s, dtype=float)
-        if self.gravity is None or last is None or not np.all(np.isfinite(w)):
+        if (self.gravity is None or last is None or t_s - last > self.max_gap_s
+                or not np.all(np.isfinite(w))):
             return
-        dt = t_s - last
-        angle = float(np.linalg.norm(w)) * dt
-        if not 0.0 < dt <= self.max_gap_s or angle == 0.0:
-            return
-        axis = w / np.linalg.norm(w)
-        g = self.gravity
-        c, s = np.cos(-angle), np.sin(-angle)
-        # Rodrigues' rotation of g about the axis by -angle.
-        self.gravity = _unit(c * g + s * np.cross(axis, g) + (1.0 - c) * (axis @ g) * axis)
+        self.gravity = _unit(Rotation.from_rotvec(-w * (t_s - last)).apply(self.gravity))
 
     def accel(self, t_s: float, specific_force_m_s2) -> None:
         """Pull the estimate toward minus the sample's direction, by dt / (tau + dt)
@@ -70,9 +65,9 @@ class GravityFilter:
         if down is None or (self._accel_t is not None and t_s <= self._accel_t):
             return
         last, self._accel_t = self._accel_t, t_s
-        dt = None if last is None else t_s - last
+        dt = None if last is None else t_s - last  # positive: repeats are skipped above
         steadied = (self.gravity is not None and self._gyro_t is not None and dt is not None
-                    and 0.0 < dt <= self.max_gap_s and t_s - self._gyro_t <= self.max_gap_s)
+                    and dt <= self.max_gap_s and t_s - self._gyro_t <= self.max_gap_s)
         if not steadied:
             self.gravity = down
             return

@@ -3,9 +3,9 @@
 
 :class:`RealSenseSource` streams a live camera (``serial`` to choose one; depth, colour
 aligned to depth and the accelerometer and gyroscope where the camera has them, by
-default the D435i's recommended 848x480 at 30 fps) or plays a recording back (``recording``: a ``.bag`` as the
-RealSense Viewer records, or a ``.db3`` as librealsense 2.59+ records) as fast as it is
-read, with the intrinsics, depth units and IMU the recording holds. The RealSense
+default the D435i's recommended 848x480 at 30 fps) or plays a recording back
+(``recording``: a ``.bag`` as the RealSense Viewer records, or a ``.db3`` as librealsense
+2.59+ records) as fast as it is read, with the intrinsics, depth units and IMU the recording holds. The RealSense
 post-processing filters a user expects run on the depth, in librealsense's recommended
 order: ``decimation``, ``spatial``, ``temporal``, ``hole-filling``, the spatial and temporal
 ones on disparity as the RealSense Viewer runs them (:func:`filter_chain`). Gravity is the
@@ -137,7 +137,6 @@ class RealSenseSource:
                 if sample:
                     v = sample.as_motion_frame().get_motion_data()
                     update(sample.get_timestamp() / 1000.0, [v.x, v.y, v.z])
-            gravity = None if imu.gravity is None else imu.gravity.copy()
             if frames.get_color_frame():
                 frames = align.process(frames)
             depth = frames.get_depth_frame()
@@ -145,7 +144,7 @@ class RealSenseSource:
                 continue
             for f in filters:
                 depth = f.process(depth)
-            yield self._frame(depth.as_depth_frame(), frames.get_color_frame(), gravity,
+            yield self._frame(depth.as_depth_frame(), frames.get_color_frame(), imu.gravity,
                               frames.get_timestamp() / 1000.0, index)
             index += 1
 

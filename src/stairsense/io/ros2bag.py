@@ -12,9 +12,9 @@ topic, or a separate Imu topic named "gyro" as realsense-ros publishes;
 RealSense's IMU optical frame, which is aligned with its depth optical frame), and the
 latest rgb8 / bgr8 ``Image`` of the depth image's size as its registered colour (e.g.
 realsense-ros with ``align_depth``). Topics not given are found by type (an Image topic
-of a depth encoding, preferring names with "depth"; the CameraInfo
-topic of the same namespace; any Imu, preferring "accel", and another named "gyro"; a
-colour Image, preferring "color").
+of a depth encoding, preferring names with "depth"; the CameraInfo topic of the same
+namespace; any Imu, preferring "accel", and another named "gyro"; a colour Image,
+preferring "color").
 
 A bag without a depth Image topic (or with ``cloud_topic`` given) gives the point clouds
 of a ``sensor_msgs/msg/PointCloud2`` topic instead (a LiDAR's, preferring names with
@@ -231,7 +231,7 @@ class Ros2BagSource:
                         if connection.topic == self.imu_topic:
                             a = msg.linear_acceleration
                             imu.accel(t_s, [a.x, a.y, a.z])
-                            gravity = None if imu.gravity is None else imu.gravity.copy()
+                            gravity = imu.gravity
                             imu_frame = msg.header.frame_id
                     elif connection.topic == self.color_topic:
                         color = msg

@@ -154,8 +154,8 @@ def open_source(spec: str, camera: Path | None = None, n: int = 90, seed: int = 
     ``seed``, camera preset ``sim_camera``), ``realsense[:SERIAL]`` (a live camera) or a
     RealSense recording (``.bag``, ``.db3``; ``realsense``: RealSenseSource options), a ROS
     2 bag (a rosbag2 folder, an ``.mcap`` or ``.db3`` file; ``topics``: its topic keywords,
-    ``depth_topic``, ``imu_topic``, ``gyro_topic`` and the like, where given), a folder, an input list file (``.txt`` /
-    ``.list``) or one frame file.
+    ``depth_topic``, ``imu_topic``, ``gyro_topic`` and the like, where given), a folder, an
+    input list file (``.txt`` / ``.list``) or one frame file.
     ``camera``: the camera JSON of file inputs that have none beside them;
     ``cloud_frame``: the frame of point cloud files (:class:`FileSource`). InputError
     naming the source when it is none of these."""

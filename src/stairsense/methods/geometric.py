@@ -2003,8 +2003,8 @@ def _edge_lines(groups: list[np.ndarray], window_m: float = 0.04, nearest_first:
     each group's points pile up most in a ``window_m`` band, then a pooled principal-axis
     refinement on the inliers. With ``nearest_first`` the first group's line is its
     nearest well-supported one, not its densest (the floor's drop-off edge, not a far wall
-    foot at floor height), and lies before the second group's where that is a line. Returns (unit normal, inlier mask per group) or None (also
-    without groups)."""
+    foot at floor height), and lies before the second group's where that is a line.
+    Returns (unit normal, inlier mask per group) or None (also without groups)."""
     if not groups:
         return None
     normals = _hough_normals(float(angles_deg[0]), float(angles_deg[1]))
@@ -2383,10 +2383,11 @@ def _regular_chain(heights: np.ndarray, counts: np.ndarray, start: int, sign: in
     # each level it leaves out holds under HALF_RISE_SHARE of the points of the weaker of
     # its neighbours in the chain.
     indices = [j for j, _ in best]
+    in_best = set(indices)
     for rise, chain in chains.items():
         own = {j for j, _ in chain}
         doubled = abs(rise - 2 * best_rise) <= 0.15 * best_rise
-        if not doubled or len(chain) < 3 or not own <= set(indices):
+        if not doubled or len(chain) < 3 or not own <= in_best:
             continue
         if all(counts[j] < HALF_RISE_SHARE * min(counts[i] for i in indices[n - 1:n + 2:2])
                for n, j in enumerate(indices) if j not in own):
