@@ -366,6 +366,25 @@ def test_far_risers_are_found_past_the_walls_around_them(index):
         truth.first_step.heading_deg, abs=3.0)
 
 
+@pytest.mark.parametrize("index", [490, 554])
+def test_far_risers_are_found_along_a_searched_heading(index):
+    """Benchmark frames (seed 2026) of flights up 4.7 and 5.9 m away from cameras 0.65-0.72
+    m high, seen by their risers alone. There each riser is a short, noisy streak, and the
+    height slices' lines missed the heading by up to 20 deg (frame 490): the bands smeared
+    into no flight (none before). Along the heading whose bands make the best flight, they
+    are the flight: every step, its rise."""
+    sim, report = detect_rendered(2026, index)
+    truth = sim.truth.stairs
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert report.stairs.num_steps == truth.num_steps
+    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.012)
+    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
+                                                                abs=0.3)
+    assert report.stairs.first_step.heading_deg == pytest.approx(
+        truth.first_step.heading_deg, abs=8.0)
+
+
 @pytest.mark.parametrize("index", [17, 161])
 def test_flight_seen_as_one_level_and_risers_above_is_a_flight_of_risers(index):
     """Benchmark frames (seed 2026) of flights up from low cameras: three 19 cm steps

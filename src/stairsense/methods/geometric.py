@@ -69,9 +69,11 @@ floor is found):
    single edge up: from a low camera the first tread is a level, the steps above eye
    height are not): far away or from a low camera only the risers show. Cut the non-flat
    points into height bands [k R, (k + 1) R] above the floor; for the right R each band
-   piles up at one distance, one run further per band (:meth:`_riser_flight`; a wall
+   piles up at one distance, one run further per band (:meth:`_riser_flights`; a wall
    fills the band above as well, a riser does not); at least three risers, or two
    beyond ``two_riser_min_distance_m`` followed on to a third; then followed as in 5.
+   The bands lie along the heading of lines through 8 cm height slices; far off, also
+   along the heading nearby whose bands make the best flight (the longer flight wins).
 8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
    90 deg: its edges run away from the camera, along the image columns, where column
    walks cross none. Walking along the image rows instead: descending, its nosings are
@@ -180,6 +182,12 @@ TALL_SPAN_M = 0.6
 FLOOR_SEEN_OVER = 0.05
 # Most points where a riser stands must be steep (not flat): see _riser_steep_share.
 MIN_RISER_STEEP_SHARE = 0.5
+# Beyond this median range (m) of the riser candidates, headings up to
+# RISER_HEADING_SPAN_DEG off the slices' lines are searched too (see _riser_flights).
+RISER_HEADING_SEARCH_M = 3.0
+RISER_HEADING_SPAN_DEG = 24
+RISER_HEADING_COARSE_DEG = 8
+RISER_HEADING_FINE_DEG = 4
 RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
 MAX_UNSEEN_FIRST_EDGES = 4  # see _fill_edges and _regular_chain
 # Between levels the treads show, far fewer riser points need be steep (see _risers_stand).
@@ -427,9 +435,8 @@ class GeometricDetector:
         up_steps = [r.stairs.num_steps for r in plausible if r.label == "up"]
         if max(up_steps, default=0) < 2 and not any(
                 r.label == "down" and r.extra["hypothesis"] != "levels" for r in plausible):
-            risers = self._riser_flight(pts, steep, levels[floor], range_sigma)
-            if risers is not None:
-                outcomes.append(self._report(risers, camera_height, frame))
+            outcomes += [self._report(risers, camera_height, frame)
+                         for risers in self._riser_flights(pts, steep, levels[floor], range_sigma)]
         lap("risers")
         if not outcomes:
             return none("no step edges", camera_height)
@@ -1103,8 +1110,8 @@ class GeometricDetector:
             return {**whole, "fallback": first}
         return {**first, "fallback": whole}
 
-    def _riser_flight(self, pts: np.ndarray, steep: np.ndarray,
-                      floor: Level, range_sigma) -> dict | None:
+    def _riser_flights(self, pts: np.ndarray, steep: np.ndarray,
+                       floor: Level, range_sigma) -> list[dict]:
         """Ascending stairs from their risers alone: far away or from a low camera, treads
         above eye height are unseen and those below are slivers, but riser k fills the
         height band [k R, (k + 1) R] above the floor at one distance, s_0 + k T. For each
@@ -1115,8 +1122,9 @@ class GeometricDetector:
         search over 8 cm height slices, refitted to the risers found; points in floor
         cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
         ``range_sigma``: the sensor's range noise (m) at a z-depth (m).
-        The flight is then followed over ``pts`` (:meth:`_extend`). None without at
-        least three risers."""
+        The flight is then followed over ``pts`` (:meth:`_extend`). Returns the flights
+        of at least three risers found: along the slices' heading and, far off, along the
+        searched heading below."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
         p = np.compress((dz > 0.02) & (dz < 16 * self.max_rise_m), p, axis=0)  # NaN: False
@@ -1130,10 +1138,10 @@ class GeometricDetector:
         # against the risers' bands.
         p = p[~_tall_columns(p, TALL_CELL_M, TALL_SPAN_M)]
         if len(p) < 20 * self.min_edge_points:
-            return None
+            return []
         dz = p[:, 2] - floor.height_m
-        tol = self._band_tolerance_m(float(np.median(np.hypot(p[:, 0], p[:, 1]))),
-                                     range_sigma)
+        range_m = float(np.median(np.hypot(p[:, 0], p[:, 1])))
+        tol = self._band_tolerance_m(range_m, range_sigma)
         q, slices = p[::2, :2], np.floor(dz[::2] / 0.08).astype(np.intp)  # half for the heading
         groups = [q[slices == i] for i in np.unique(slices)]
         # Risers face the camera: within 50 deg of the bearing of the points (side walls
@@ -1142,12 +1150,56 @@ class GeometricDetector:
         lo = max(-self.max_heading_deg, bearing - 50.0)
         hi = min(self.max_heading_deg, bearing + 50.0)
         if lo >= hi:
-            return None
+            return []
         lines = _edge_lines([g for g in groups if len(g) >= self.min_edge_points],
                             window_m=tol, angles_deg=(lo, hi))
         if lines is None:
-            return None
+            return []
         travel = lines[0] if lines[0][0] > 0 else -lines[0]
+        # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
+        rises = np.arange(self.search_run_min_rise_m, self.max_rise_m + 1e-9, 0.01)
+        best = self._best_riser_bands(rises, dz, p[:, :2] @ travel, tol)
+        model = self._risers_along(pts, steep, floor, p, dz, tol, travel, best)
+        if best is None or range_m < RISER_HEADING_SEARCH_M:
+            return [model] if model is not None else []
+        # Far off, the slices' lines miss the heading by up to 20 deg (each riser a short,
+        # noisy streak): where their bands chain risers at all, the heading whose bands
+        # make the best flight is followed too.
+        searched = self._searched_heading(rises, dz, p[:, :2], tol, _heading_deg(travel), best)
+        if searched is None:
+            return [model] if model is not None else []
+        other = self._risers_along(pts, steep, floor, p, dz, tol, *searched)
+        return [m for m in (model, other) if m is not None]
+
+    def _searched_heading(self, rises: np.ndarray, dz: np.ndarray, xy: np.ndarray, tol: float,
+                          heading_deg: float, best) -> tuple[np.ndarray, tuple] | None:
+        """The travel direction within ``RISER_HEADING_SPAN_DEG`` of ``heading_deg`` (in
+        ``RISER_HEADING_COARSE_DEG`` steps, then ``RISER_HEADING_FINE_DEG`` about the best)
+        whose bands (:meth:`_best_riser_bands` of ``rises`` over the floor-frame (N, 2)
+        points ``xy``, heights ``dz``) score above ``best``'s: (unit travel, its bands), or
+        None where no other heading does."""
+        found, centre = None, 0
+        for reach, step in ((RISER_HEADING_SPAN_DEG, RISER_HEADING_COARSE_DEG),
+                            (RISER_HEADING_COARSE_DEG - RISER_HEADING_FINE_DEG,
+                             RISER_HEADING_FINE_DEG)):
+            for offset in range(centre - reach, centre + reach + 1, step):
+                if offset in (0, centre) or abs(offset) > RISER_HEADING_SPAN_DEG:
+                    continue
+                travel = _turned(np.array([1.0, 0.0]), heading_deg + offset)
+                bands = self._best_riser_bands(rises, dz, xy @ travel, tol, best[0])
+                if bands is not None and bands[0] > best[0]:
+                    found, best, best_offset = (travel, bands), bands, offset
+            if found is not None:
+                centre = best_offset
+        return found
+
+    def _risers_along(self, pts: np.ndarray, steep: np.ndarray, floor: Level, p: np.ndarray,
+                      dz: np.ndarray, tol: float, travel: np.ndarray, best) -> dict | None:
+        """The flight of :meth:`_riser_flights` along the floor-frame unit ``travel``, from
+        the (M, 3) riser candidates ``p`` (heights ``dz`` above ``floor``, band tolerance
+        ``tol``) and the bands' best coarse rise there (``best``, of
+        :meth:`_best_riser_bands`, or None): the rise refined, the heading refitted to the
+        risers, the risers followed; None without three edges."""
         s = p[:, :2] @ travel
 
         def finer(best, s: np.ndarray):
@@ -1158,10 +1210,7 @@ class GeometricDetector:
             return self._best_riser_bands(fine[(fine >= self.search_run_min_rise_m)
                                                & (fine <= self.max_rise_m)], dz, s, tol)
 
-        # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
-        # Rises 1 cm apart, then 2.5 mm apart around the best.
-        best = finer(self._best_riser_bands(np.arange(self.search_run_min_rise_m,
-                                                      self.max_rise_m + 1e-9, 0.01), dz, s, tol), s)
+        best = finer(best, s)
         if best is None:
             return None
         # The search's heading is coarse (few points per slice, smeared by the range
@@ -1225,12 +1274,13 @@ class GeometricDetector:
         sigma = float(range_sigma(np.float64(range_m)))
         return max(0.03, 2.0 * sigma / np.sqrt(self.smooth_px))
 
-    def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float):
+    def _best_riser_bands(self, rises: np.ndarray, dz: np.ndarray, s: np.ndarray, tol: float,
+                          beat: float = -np.inf):
         """Of the candidate ``rises``, the one whose height bands (``dz``: heights above
         the floor, ``s``: distances along the travel direction, (N,) each) make the best
         flight of risers (:meth:`_riser_chain`): (score, rise, risers, their distances), or
         None without three risers whose points outnumber ``RISER_OUTLIER_SHARE`` of the
-        bands' other points."""
+        bands' other points. Rises that cannot score above ``beat`` are not tried."""
         if not len(rises):
             return None
         bin_m = tol / 2.0
@@ -1254,10 +1304,20 @@ class GeometricDetector:
         riser_likes[:, :-1] -= windows[:, 1:]
         np.maximum(riser_likes, 0, out=riser_likes)
         totals = hists.sum(axis=2)
-        best = None
-        for rise, k_bands, window, riser_like, total in zip(rises, bands, windows, riser_likes,
-                                                           totals):
-            chain = self._riser_chain(riser_like[:k_bands], bin_m, tol)
+        # No chain of a rise scores above the best prefix (of three bands or more) of its
+        # bands' best windows against the rest (see the score below): rises are tried from
+        # the highest such bound down, until it falls below the best score found.
+        gains = 1.5 * windows.max(axis=2) - 0.5 * totals
+        gains[np.arange(n_bands)[None, :] >= bands[:, None]] = 0.0
+        bounds = np.full(len(rises), -np.inf)
+        if n_bands >= 3:
+            bounds = np.where(bands >= 3, np.cumsum(gains, axis=1)[:, 2:].max(axis=1), -np.inf)
+        best, best_index = None, -1
+        for i in np.argsort(-bounds, kind="stable").tolist():
+            if bounds[i] <= beat or (best is not None and bounds[i] < best[0]):
+                break
+            rise, window, total = rises[i], windows[i], totals[i]
+            chain = self._riser_chain(riser_likes[i, :bands[i]], bin_m, tol)
             n = len(chain)
             inliers = window[np.arange(n), chain]
             outliers = total[:n] - inliers
@@ -1265,11 +1325,14 @@ class GeometricDetector:
             # them): the rise with most such points wins. Far off, the range noise and the
             # floor's noise in the lowest band spread a real flight's bands too: a flight
             # needs only outnumber a share of what lies off its risers (the steep share
-            # tells slopes apart, see _riser_flight).
+            # tells slopes apart, see _riser_flights).
             score = float(np.sum(inliers - 0.5 * outliers))
             plausible = float(np.sum(inliers - RISER_OUTLIER_SHARE * outliers)) > 0
-            if n >= 3 and plausible and (best is None or score > best[0]):
-                best = (score, float(rise), n, s.min() + (np.array(chain) + 1.5) * bin_m)
+            # (Of equal scores the first rise wins, as in their order.)
+            if n >= 3 and plausible and (best is None or score > best[0]
+                                         or (score == best[0] and i < best_index)):
+                best, best_index = (score, float(rise), n,
+                                    s.min() + (np.array(chain) + 1.5) * bin_m), i
         return best
 
     def _riser_chain(self, window: np.ndarray, bin_m: float, tol: float) -> list[int]:
