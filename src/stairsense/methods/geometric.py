@@ -73,7 +73,8 @@ floor is found):
    fills the band above as well, a riser does not); at least three risers, or two
    beyond ``two_riser_min_distance_m`` followed on to a third; then followed as in 5.
    The bands lie along the heading of lines through 8 cm height slices; far off, also
-   along the heading nearby whose bands make the best flight (the longer flight wins).
+   along the heading nearby whose bands make the best flight, where that follows four
+   risers or more (the longer flight wins).
 8. **Turned legs** (L-shaped flights). Past a landing, the second leg turns by about
    90 deg: its edges run away from the camera, along the image columns, where column
    walks cross none. Walking along the image rows instead: descending, its nosings are
@@ -188,6 +189,10 @@ RISER_HEADING_SEARCH_M = 3.0
 RISER_HEADING_SPAN_DEG = 24
 RISER_HEADING_COARSE_DEG = 8
 RISER_HEADING_FINE_DEG = 4
+# A flight along a searched heading, the best of many tried, needs more risers than one
+# along the slices' heading: with patchier range noise (0.1 px disparity ripples) three
+# risers' bands along some heading came of a far floor and of furniture.
+RISER_SEARCHED_MIN_STEPS = 4
 RISER_OUTLIER_SHARE = 0.3  # see _best_riser_bands
 MAX_UNSEEN_FIRST_EDGES = 4  # see _fill_edges and _regular_chain
 # Between levels the treads show, far fewer riser points need be steep (see _risers_stand).
@@ -1169,6 +1174,8 @@ class GeometricDetector:
         if searched is None:
             return [model] if model is not None else []
         other = self._risers_along(pts, steep, floor, p, dz, tol, *searched)
+        if other is not None and len(other["edges"]) < RISER_SEARCHED_MIN_STEPS:
+            other = None
         return [m for m in (model, other) if m is not None]
 
     def _searched_heading(self, rises: np.ndarray, dz: np.ndarray, xy: np.ndarray, tol: float,
