@@ -35,6 +35,15 @@ def detect_rendered(seed: int, index: int, preset: str = "mixed", **options):
     return sim, GeometricDetector().detect(sim.frame)
 
 
+def detect_riser_flight(seed: int, index: int, preset: str = "mixed"):
+    """:func:`detect_rendered`, checked to be a flight up that the truth calls up, found by
+    its risers alone: (the true stairs, the reported ones)."""
+    sim, report = detect_rendered(seed, index, preset)
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    return sim.truth.stairs, report.stairs
+
+
 def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17, tread_m=0.28,
                   distance_m=1.6, heading_deg=8.0, height_m=1.1, num_steps=6, seed=3,
                   closed_risers=True, pitch_deg=None, **params):
@@ -244,14 +253,10 @@ def test_two_far_risers_followed_on_to_a_third_are_a_flight(seed, index, preset,
     """Far flights up (4.9 and 3.7 m; the second behind a person) seen by their risers
     alone, whose bands chain only two risers at one regular run: followed on over the
     grid (_extend) to a third and more, they are flights (two risers alone are not)."""
-    sim, report = detect_rendered(seed, index, preset)
-    assert report.label == sim.truth.label == "up"
-    assert report.extra["hypothesis"] == "risers"
-    assert report.stairs.num_steps == steps
-    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
-                                                         abs=0.015)
-    assert report.stairs.first_step.distance_m == pytest.approx(
-        sim.truth.stairs.first_step.distance_m, abs=0.1)
+    truth, found = detect_riser_flight(seed, index, preset)
+    assert found.num_steps == steps
+    assert found.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.015)
+    assert found.first_step.distance_m == pytest.approx(truth.first_step.distance_m, abs=0.1)
 
 
 def test_descending_flight_is_followed_past_its_landing_onto_weak_nosings():
@@ -354,16 +359,11 @@ def test_far_risers_are_found_past_the_walls_around_them(index):
     high, seen by their risers alone: the walls behind and beside the flight fill every
     height band and the far floor's noise the lowest, so the risers' bands made no flight
     (none before). Left out where they stand taller than risers, they do."""
-    sim, report = detect_rendered(2026, index)
-    truth = sim.truth.stairs
-    assert report.label == sim.truth.label == "up"
-    assert report.extra["hypothesis"] == "risers"
-    assert 3 <= report.stairs.num_steps <= truth.num_steps
-    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
-                                                                abs=0.08)
-    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
-    assert report.stairs.first_step.heading_deg == pytest.approx(
-        truth.first_step.heading_deg, abs=3.0)
+    truth, found = detect_riser_flight(2026, index)
+    assert 3 <= found.num_steps <= truth.num_steps
+    assert found.first_step.distance_m == pytest.approx(truth.first_step.distance_m, abs=0.08)
+    assert found.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert found.first_step.heading_deg == pytest.approx(truth.first_step.heading_deg, abs=3.0)
 
 
 @pytest.mark.parametrize("index", [490, 554])
@@ -373,16 +373,11 @@ def test_far_risers_are_found_along_a_searched_heading(index):
     height slices' lines missed the heading by up to 20 deg (frame 490): the bands smeared
     into no flight (none before). Along the heading whose bands make the best flight, they
     are the flight: every step, its rise."""
-    sim, report = detect_rendered(2026, index)
-    truth = sim.truth.stairs
-    assert report.label == sim.truth.label == "up"
-    assert report.extra["hypothesis"] == "risers"
-    assert report.stairs.num_steps == truth.num_steps
-    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.012)
-    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
-                                                                abs=0.3)
-    assert report.stairs.first_step.heading_deg == pytest.approx(
-        truth.first_step.heading_deg, abs=8.0)
+    truth, found = detect_riser_flight(2026, index)
+    assert found.num_steps == truth.num_steps
+    assert found.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.012)
+    assert found.first_step.distance_m == pytest.approx(truth.first_step.distance_m, abs=0.3)
+    assert found.first_step.heading_deg == pytest.approx(truth.first_step.heading_deg, abs=8.0)
 
 
 @pytest.mark.parametrize("index", [17, 161])
@@ -393,15 +388,11 @@ def test_flight_seen_as_one_level_and_risers_above_is_a_flight_of_risers(index):
     flight of levels with one edge, which kept the risers' search from running: one step
     (at twice the rise, in frame 161). A flight of levels with one edge no longer does; the
     risers give the whole flight."""
-    sim, report = detect_rendered(2026, index)
-    truth = sim.truth.stairs
-    assert report.label == sim.truth.label == "up"
-    assert report.extra["hypothesis"] == "risers"
-    assert report.stairs.num_steps == truth.num_steps
-    assert report.stairs.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
-    assert report.stairs.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.02)
-    assert report.stairs.first_step.distance_m == pytest.approx(truth.first_step.distance_m,
-                                                                abs=0.05)
+    truth, found = detect_riser_flight(2026, index)
+    assert found.num_steps == truth.num_steps
+    assert found.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.01)
+    assert found.tread_depth_m == pytest.approx(truth.tread_depth_m, abs=0.02)
+    assert found.first_step.distance_m == pytest.approx(truth.first_step.distance_m, abs=0.05)
 
 
 @pytest.mark.parametrize("seed,index", [(2026, 397), (4, 62)])

@@ -1128,8 +1128,8 @@ class GeometricDetector:
         cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
         ``range_sigma``: the sensor's range noise (m) at a z-depth (m).
         The flight is then followed over ``pts`` (:meth:`_extend`). Returns the flights
-        of at least three risers found: along the slices' heading and, far off, along the
-        searched heading below."""
+        found (three risers or more): along the slices' heading and, far off, along the
+        searched heading (:meth:`_searched_heading`; four risers or more)."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
         p = np.compress((dz > 0.02) & (dz < 16 * self.max_rise_m), p, axis=0)  # NaN: False
@@ -1164,19 +1164,18 @@ class GeometricDetector:
         # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
         rises = np.arange(self.search_run_min_rise_m, self.max_rise_m + 1e-9, 0.01)
         best = self._best_riser_bands(rises, dz, p[:, :2] @ travel, tol)
-        model = self._risers_along(pts, steep, floor, p, dz, tol, travel, best)
-        if best is None or range_m < RISER_HEADING_SEARCH_M:
-            return [model] if model is not None else []
-        # Far off, the slices' lines miss the heading by up to 20 deg (each riser a short,
-        # noisy streak): where their bands chain risers at all, the heading whose bands
-        # make the best flight is followed too.
-        searched = self._searched_heading(rises, dz, p[:, :2], tol, _heading_deg(travel), best)
-        if searched is None:
-            return [model] if model is not None else []
-        other = self._risers_along(pts, steep, floor, p, dz, tol, *searched)
-        if other is not None and len(other["edges"]) < RISER_SEARCHED_MIN_STEPS:
-            other = None
-        return [m for m in (model, other) if m is not None]
+        flights = [self._risers_along(pts, steep, floor, p, dz, tol, travel, best)]
+        if best is not None and range_m >= RISER_HEADING_SEARCH_M:
+            # Far off, the slices' lines miss the heading by up to 20 deg (each riser a
+            # short, noisy streak): where their bands chain risers at all, the heading
+            # whose bands make the best flight is followed too.
+            searched = self._searched_heading(rises, dz, p[:, :2], tol, _heading_deg(travel),
+                                              best)
+            other = None if searched is None else self._risers_along(pts, steep, floor, p, dz,
+                                                                     tol, *searched)
+            if other is not None and len(other["edges"]) >= RISER_SEARCHED_MIN_STEPS:
+                flights.append(other)
+        return [m for m in flights if m is not None]
 
     def _searched_heading(self, rises: np.ndarray, dz: np.ndarray, xy: np.ndarray, tol: float,
                           heading_deg: float, best) -> tuple[np.ndarray, tuple] | None:
@@ -1316,9 +1315,8 @@ class GeometricDetector:
         # the highest such bound down, until it falls below the best score found.
         gains = 1.5 * windows.max(axis=2) - 0.5 * totals
         gains[np.arange(n_bands)[None, :] >= bands[:, None]] = 0.0
-        bounds = np.full(len(rises), -np.inf)
-        if n_bands >= 3:
-            bounds = np.where(bands >= 3, np.cumsum(gains, axis=1)[:, 2:].max(axis=1), -np.inf)
+        bounds = np.where(bands >= 3, np.cumsum(gains, axis=1)[:, 2:].max(axis=1, initial=-np.inf),
+                          -np.inf)
         best, best_index = None, -1
         for i in np.argsort(-bounds, kind="stable").tolist():
             if bounds[i] <= beat or (best is not None and bounds[i] < best[0]):
