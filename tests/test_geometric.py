@@ -232,12 +232,12 @@ def test_flight_down_before_a_far_drop_off_starts_at_its_first_nosing():
                                                          abs=0.005)
 
 
-@pytest.mark.parametrize("seed,index,steps", [(2026, 230, 4), (4, 142, 7)])
+@pytest.mark.parametrize("seed,index,steps", [(2026, 230, 4), (4, 142, 9)])
 def test_stairwell_side_drop_off_is_set_aside_for_the_nosings(seed, index, steps):
     """Frames (benchmark seed 2026, training seed 4) looking down steeply into a stairwell
     whose side edge, running across the view at 60 deg or more, is a longer drop-off than
     the nosings: the flight is found among the rest (seed 4 frame 142 shows 12 steps, the
-    first 7 of them counted), its heading the truth's."""
+    first 9 of them counted), its heading the truth's."""
     sim, report = detect_rendered(seed, index)
     assert report.label == sim.truth.label == "down"
     assert report.stairs.num_steps == steps
@@ -272,9 +272,9 @@ def test_descending_flight_is_followed_on_from_a_nosing_a_landing_beyond():
     """Benchmark frame 215 (seed 2026): 0.48 m before a flight down (camera 1.06 m high),
     two steps, a 1.36 m landing, eight more. The nosings' comb holds the landing's edge
     (well seen) but not the weak nosings past it: followed on from that edge, the flight
-    counts four steps (was two), each within 6 cm of the truth's."""
+    counts five steps (was two), each within 6 cm of the truth's."""
     sim, report = detect_rendered(2026, 215)
-    assert_edges(sim, report, "down", 4, 0.06)
+    assert_edges(sim, report, "down", 5, 0.06)
     assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
                                                          abs=0.01)
     assert report.stairs.tread_depth_m == pytest.approx(sim.truth.stairs.tread_depth_m,

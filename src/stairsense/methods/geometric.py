@@ -246,7 +246,7 @@ class GeometricDetector:
                  two_riser_min_distance_m: float = 2.0,
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
-                 min_followed_points: int = 6,
+                 min_followed_points: int = 4,
                  camera_height_range_m=(0.15, 2.2), confidence_scale: float = 1.137,
                  confidence_offset: float = 1.544, rise_std_scale: float = 1.8,
                  rise_std_per_m: float = 0.0012, run_std_scale: float = 1.6,
@@ -392,7 +392,7 @@ class GeometricDetector:
             chain = self._chain(levels, counts, start, direction)
             if len(chain) >= 2:
                 model = self._flight(pts, diff, transitions, vertical, levels,
-                                     level_of, chain, direction)
+                                     level_of, chain, direction, range_sigma)
                 if model is not None and direction == "up" and not self._risers_stand(
                         model, pts, steep, range_sigma):
                     model = None
@@ -413,7 +413,7 @@ class GeometricDetector:
         # Drops along image rows, for turned second legs: computed once, where needed.
         sideways = functools.cache(lambda: _sideways_drops(raw, flat))
         models.append(self._nosing_flight(raw, raw, sideways, pts, jumps, levels, floor,
-                                          "nosings"))
+                                          "nosings", range_sigma))
         models = [m for m in models if m is not None]
         lap("edges")
         outcomes = [self._report_or_fallback(m, m.get("camera_height_m", camera_height),
@@ -425,7 +425,7 @@ class GeometricDetector:
         if not any(isinstance(r, StairReport) and r.extra["hypothesis"] == "nosings"
                    for r in outcomes):
             averaged = self._nosing_flight(raw, pts, sideways, pts, jumps, levels, floor,
-                                           "nosings-averaged")
+                                           "nosings-averaged", range_sigma)
             # Averaging along rows smears nosings that cross the view obliquely: averaged
             # points are trusted for flights within 45 deg of facing the camera.
             if averaged is not None and abs(_heading_deg(averaged["travel"])) <= 45.0:
@@ -682,11 +682,12 @@ class GeometricDetector:
                               self.min_edge_points)
 
     def _flight(self, pts, diff, pairs, vertical, levels, level_of, chain,
-                direction):
+                direction, range_sigma):
         """Edges between consecutive levels of ``chain`` (``pairs``: the column
         transitions), their shared direction and distances; an edge hidden by a missing
         level is filled in one run on; None without a well-supported edge. ``pts`` is the
-        (h, w, 3) row-averaged floor-frame grid."""
+        (h, w, 3) row-averaged floor-frame grid; ``range_sigma``: the sensor's range
+        noise (m) at a z-depth (m)."""
         groups = []
         sign = 1.0 if direction == "up" else -1.0
         heights = np.array([lev.height_m for lev in levels])
@@ -811,7 +812,7 @@ class GeometricDetector:
                     "edges": edges, "levels": [levels[j] for j, _ in kept],
                     "level_k": [k for _, k in kept]}
 
-        model = self._extend(pts, on_levels(edges))
+        model = self._extend(pts, on_levels(edges), range_sigma)
         winding = (self._winding(groups, travel, found, vertical_pts, height_of)
                    if direction == "up" else None)
         if winding is not None and len(winding["edges"]) > len(model["edges"]):
@@ -819,7 +820,7 @@ class GeometricDetector:
             # followed on holds: a winding flight (not followed on, not turned).
             return {**on_levels(winding["edges"]), "winding": winding}
         if direction == "up":
-            return self._turned_leg_up(model, pts, level_of, levels, vertical_pts)
+            return self._turned_leg_up(model, pts, level_of, levels, vertical_pts, range_sigma)
         return model
 
     def _winding(self, groups: list, travel: np.ndarray, found: dict[int, Edge],
@@ -935,7 +936,7 @@ class GeometricDetector:
         return out
 
     def _nosing_flight(self, raw: np.ndarray, grid: np.ndarray, sideways, floor_grid: np.ndarray,
-                       jumps, levels: list[Level], floor: int, hypothesis: str
+                       jumps, levels: list[Level], floor: int, hypothesis: str, range_sigma
                        ) -> dict | None:
         """Descending stairs from their nosings: seen from above, each lower tread hides
         behind the nosing before it, so the treads show as slivers but every nosing is an
@@ -945,9 +946,9 @@ class GeometricDetector:
         row-averaged one more of them (averaging along a row that crosses an oblique nosing
         pulls its points down and away); what the jumps land on always comes from ``raw``
         (averaged, the landing mixes with the floor beside it). The flight is followed
-        over ``floor_grid``, the row-averaged (h, w, 3) grid (:meth:`_extend`);
-        ``sideways``: a callable giving the frame's drops along image rows, for a turned
-        second leg (:meth:`_turned_leg_down`)."""
+        over ``floor_grid``, the row-averaged (h, w, 3) grid (:meth:`_extend`, with the
+        sensor's ``range_sigma``); ``sideways``: a callable giving the frame's drops along
+        image rows, for a turned second leg (:meth:`_turned_leg_down`)."""
         floor_z = levels[floor].height_m
         rows, cols, strict = jumps
         p = grid[rows + 2, cols].astype(float)  # the near sides: they find the lines
@@ -1031,7 +1032,7 @@ class GeometricDetector:
             return self._extend(floor_grid, {
                 "hypothesis": hypothesis, "direction": "down", "travel": travel,
                 "edges": edges, "levels": nosing_levels,
-                "level_k": list(range(len(nosing_levels)))})
+                "level_k": list(range(len(nosing_levels)))}, range_sigma)
 
         def flight(edges: list[Edge], nosing_levels: list[Level]) -> dict | None:
             # Keep the regular part of the flight.
@@ -1091,7 +1092,7 @@ class GeometricDetector:
                 else:
                     return None
             model = self._turned_leg_down(followed(edges, nosing_levels), floor_grid,
-                                          sideways, floor_z)
+                                          sideways, floor_z, range_sigma)
             if past is not None and len(past["edges"]) > _steps_counted(model):
                 return past
             return model
@@ -1164,7 +1165,7 @@ class GeometricDetector:
         # Risers alone are weaker evidence than levels: kerb-low rises are not searched.
         rises = np.arange(self.search_run_min_rise_m, self.max_rise_m + 1e-9, 0.01)
         best = self._best_riser_bands(rises, dz, p[:, :2] @ travel, tol)
-        flights = [self._risers_along(pts, steep, floor, p, dz, tol, travel, best)]
+        flights = [self._risers_along(pts, steep, floor, p, dz, tol, travel, best, range_sigma)]
         if best is not None and range_m >= RISER_HEADING_SEARCH_M:
             # Far off, the slices' lines miss the heading by up to 20 deg (each riser a
             # short, noisy streak): where their bands chain risers at all, the heading
@@ -1172,7 +1173,7 @@ class GeometricDetector:
             searched = self._searched_heading(rises, dz, p[:, :2], tol, _heading_deg(travel),
                                               best)
             other = None if searched is None else self._risers_along(pts, steep, floor, p, dz,
-                                                                     tol, *searched)
+                                                                     tol, *searched, range_sigma)
             if other is not None and len(other["edges"]) >= RISER_SEARCHED_MIN_STEPS:
                 flights.append(other)
         return [m for m in flights if m is not None]
@@ -1200,7 +1201,8 @@ class GeometricDetector:
         return found
 
     def _risers_along(self, pts: np.ndarray, steep: np.ndarray, floor: Level, p: np.ndarray,
-                      dz: np.ndarray, tol: float, travel: np.ndarray, best) -> dict | None:
+                      dz: np.ndarray, tol: float, travel: np.ndarray, best, range_sigma
+                      ) -> dict | None:
         """The flight of :meth:`_riser_flights` along the floor-frame unit ``travel``, from
         the (M, 3) riser candidates ``p`` (heights ``dz`` above ``floor``, band tolerance
         ``tol``) and the bands' best coarse rise there (``best``, of
@@ -1271,7 +1273,7 @@ class GeometricDetector:
         edges, levels = edges[:n], levels[:n]
         model = self._extend(pts, {"hypothesis": "risers", "direction": "up",
                                    "travel": travel, "edges": edges, "levels": levels,
-                                   "level_k": list(range(len(levels)))})
+                                   "level_k": list(range(len(levels)))}, range_sigma)
         return model if len(model["edges"]) >= 3 else None
 
     def _band_tolerance_m(self, range_m: float, range_sigma) -> float:
@@ -1389,7 +1391,7 @@ class GeometricDetector:
         return best
 
     def _turned_leg(self, model: dict, floor_grid: np.ndarray, groups: list[np.ndarray],
-                    first: int) -> dict:
+                    first: int, range_sigma) -> dict:
         """A flight's second leg, turned about a landing (L-shaped flights), from the
         (M, 2) floor-frame points of each of its candidate edges in order (the first one
         step number ``first`` past the floor) beyond the first leg's last edge: the edges
@@ -1434,7 +1436,7 @@ class GeometricDetector:
             "direction": model["direction"], "travel": travel, "edges": edges[:n],
             "levels": [replace(model["levels"][0], height_m=start),
                        replace(model["levels"][0], height_m=start + (n if up else -n) * rise)],
-            "level_k": [0, n]})
+            "level_k": [0, n]}, range_sigma)
         return {**model, "turned": {"travel": travel, "edges": leg["edges"], "first": first}}
 
     def _comb_edges(self, groups: list[np.ndarray], travel: np.ndarray,
@@ -1474,7 +1476,7 @@ class GeometricDetector:
         return travel, edges
 
     def _turned_leg_down(self, model: dict, floor_grid: np.ndarray, sideways,
-                         floor_z: float) -> dict:
+                         floor_z: float, range_sigma) -> dict:
         """:meth:`_turned_leg` of a descending flight: the second leg's nosings run away
         from the camera, along the image columns, and show as drops along the image rows
         (``sideways()``: (N, 3) their near sides, :func:`_sideways_drops`). Each nosing
@@ -1501,10 +1503,10 @@ class GeometricDetector:
             expected += rise
         if len(groups) < 2:
             return model
-        return self._turned_leg(model, floor_grid, groups, teeth[0])
+        return self._turned_leg(model, floor_grid, groups, teeth[0], range_sigma)
 
     def _turned_leg_up(self, model: dict, pts: np.ndarray, level_of: np.ndarray,
-                       levels: list[Level], vertical_pts: np.ndarray) -> dict:
+                       levels: list[Level], vertical_pts: np.ndarray, range_sigma) -> dict:
         """:meth:`_turned_leg` of an ascending flight, from its treads where they are seen
         (:meth:`_turned_treads`), else from its risers: above eye height the treads are
         unseen and the risers, facing sideways, show; riser k + 1 fills the height band
@@ -1516,8 +1518,8 @@ class GeometricDetector:
             return model
         first = len(model["edges"])
         groups = self._turned_treads(model, rise, pts, level_of, levels)
-        turned = (self._turned_leg(model, pts, groups, first + 1) if len(groups) >= 2
-                  else model)
+        turned = (self._turned_leg(model, pts, groups, first + 1, range_sigma)
+                  if len(groups) >= 2 else model)
         if "turned" in turned:
             return turned
         dz = vertical_pts[:, 2] - model["levels"][0].height_m
@@ -1537,7 +1539,8 @@ class GeometricDetector:
             if len(group) < self.min_extension_points:
                 break
             groups.append(group)
-        return self._turned_leg(model, pts, groups, first + 1) if len(groups) >= 2 else model
+        return (self._turned_leg(model, pts, groups, first + 1, range_sigma) if len(groups) >= 2
+                else model)
 
     def _turned_treads(self, model: dict, rise: float, pts: np.ndarray, level_of: np.ndarray,
                        levels: list[Level]) -> list[np.ndarray]:
@@ -1575,7 +1578,7 @@ class GeometricDetector:
             groups.append(group)
         return groups
 
-    def _extend(self, floor_grid: np.ndarray, model: dict) -> dict:
+    def _extend(self, floor_grid: np.ndarray, model: dict, range_sigma) -> dict:
         """Follow the fitted flight beyond its last level-to-level edge: predict the next
         edge one run further and accept it where the points confirm it. Ascending, the
         riser band between the last level and one rise above (steps above eye height
@@ -1586,7 +1589,8 @@ class GeometricDetector:
         strip keep walls and the floor at the foot out). The run comes from the edges
         found, or for a single ascending edge from the riser band that best fits one.
         ``floor_grid``: the frame's (h, w, 3) floor-frame grid, NaN where invalid (NaN
-        compares False: those points drop out). A riser running out of the top of the image (over
+        compares False: those points drop out); ``range_sigma``: the sensor's range
+        noise (m) at a z-depth (m). A riser running out of the top of the image (over
         ``image_top_share`` of its points in the grid's top two rows) is not counted:
         its top, the step's nosing, is unseen."""
         edges: list[Edge] = model["edges"]
@@ -1679,7 +1683,12 @@ class GeometricDetector:
             found = (_quantiles(sb[box], (0.1,))[0] if open_riser else median if up
                      else _quantiles(sb[box], (0.95,))[0])
             lateral = _lateral_range(tb[box])
-            if abs(found - predicted) > 0.3 * run or lateral[1] - lateral[0] < 0.1:
+            # A strip's far end (its points' 95th percentile) lies beyond its nosing by
+            # as much as the range noise spreads the points (3-4 cm at 3-4 m, the slivers
+            # down a flight are narrower): within that of the prediction too. A riser's
+            # median has no such offset.
+            slack = 0.0 if up else self._band_tolerance_m(found, range_sigma)
+            if abs(found - predicted) > 0.3 * run + slack or lateral[1] - lateral[0] < 0.1:
                 return None
             if not up:
                 # A nosing drops onto what lies a rise or more lower: where points within
