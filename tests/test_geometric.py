@@ -293,8 +293,8 @@ def test_floor_at_the_foot_of_a_flight_down_is_no_further_step():
 
 def test_long_flight_down_is_followed_over_its_thin_lower_treads():
     """Benchmark frame 192 (seed 2026): fourteen steps down from 0.73 m (camera 0.82 m
-    high). The lower treads are slivers behind the nosings; followed on, each in 6 points
-    or more (not 8: the floor at the foot is told apart by its missing drop), the flight
+    high). The lower treads are slivers behind the nosings; followed on, each in a few
+    points (4, not 8: the floor at the foot is told apart by its missing drop), the flight
     counts all fourteen (was 12), the first eight edges within 3 cm of the truth's."""
     sim, report = detect_rendered(2026, 192)
     assert report.label == sim.truth.label == "down"
@@ -302,6 +302,21 @@ def test_long_flight_down_is_followed_over_its_thin_lower_treads():
     true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
     found = [step.edge_distance_m for step in report.stairs.steps]
     assert found[:8] == pytest.approx(true_edges[:8], abs=0.03)
+
+
+def test_far_tread_strips_may_end_beyond_their_nosing_by_the_range_noise():
+    """Benchmark frame 292 (seed 2026): twelve steps down from 1.37 m (camera 1.07 m
+    high), the last nosings 3.8-4.4 m away. There each tread's strip reaches beyond its
+    nosing by the range noise (its far end is its points' 95th percentile): within that
+    of the prediction too, the flight counts all twelve (was 11), the first seven edges
+    within 3 cm of the truth's (the farther ones lie 4-31 cm beyond theirs: each strip's
+    offset carries on to the next one's prediction)."""
+    sim, report = detect_rendered(2026, 292)
+    assert report.label == sim.truth.label == "down"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 12
+    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
+    found = [step.edge_distance_m for step in report.stairs.steps]
+    assert found[:7] == pytest.approx(true_edges[:7], abs=0.03)
 
 
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():
