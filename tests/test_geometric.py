@@ -252,11 +252,36 @@ def test_stairwell_side_drop_off_is_set_aside_for_the_nosings(seed, index, steps
 def test_two_far_risers_followed_on_to_a_third_are_a_flight(seed, index, preset, steps):
     """Far flights up (4.9 and 3.7 m; the second behind a person) seen by their risers
     alone, whose bands chain only two risers at one regular run: followed on over the
-    grid (_extend) to a third and more, they are flights (two risers alone are not)."""
+    grid (_extend) to a third and more, they are flights of all their steps."""
     truth, found = detect_riser_flight(seed, index, preset)
     assert found.num_steps == steps
     assert found.riser_height_m == pytest.approx(truth.riser_height_m, abs=0.015)
     assert found.first_step.distance_m == pytest.approx(truth.first_step.distance_m, abs=0.1)
+
+
+def test_two_far_risers_alone_within_the_building_code_are_a_flight():
+    """Benchmark frame 293 (seed 2026): a flight of two steps up 3.9 m before a camera
+    0.40 m high, seen by its two risers alone (its treads lie at grazing incidence). Two
+    risers of a rise and run within the building code, seen from near their height, are
+    a flight: both steps, the rise within 1 cm, the first step within 5 cm."""
+    sim, report = detect_rendered(2026, 293)
+    assert report.label == sim.truth.label == "up"
+    assert report.extra["hypothesis"] == "risers"
+    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 2
+    assert report.stairs.riser_height_m == pytest.approx(sim.truth.stairs.riser_height_m,
+                                                         abs=0.01)
+    assert report.stairs.first_step.distance_m == pytest.approx(
+        sim.truth.stairs.first_step.distance_m, abs=0.05)
+
+
+def test_two_risers_seen_steeply_are_no_flight():
+    """Benchmark frame 145 (seed 2026) at 424x240: a bookshelf 2.7 m before a camera 1.15 m
+    high makes two "risers" one plausible run apart. Seen 16 deg below the eye, a real
+    flight's treads would show as levels: two risers alone there are no stairs."""
+    sim, report = detect_rendered(2026, 145, camera="d435-424x240")
+    assert sim.truth.label == "none"
+    assert report.label == "none"
+    assert "below the eye" in report.extra["reason"]
 
 
 def test_descending_flight_is_followed_past_its_landing_onto_weak_nosings():

@@ -71,7 +71,11 @@ floor is found):
    points into height bands [k R, (k + 1) R] above the floor; for the right R each band
    piles up at one distance, one run further per band (:meth:`_riser_flights`; a wall
    fills the band above as well, a riser does not); at least three risers, or two
-   beyond ``two_riser_min_distance_m`` followed on to a third; then followed as in 5.
+   beyond ``two_riser_min_distance_m``; then followed as in 5. Two risers alone are
+   weaker evidence: their rise and run must meet the building code (``code_rise_m``,
+   ``code_min_run_m``, ``code_step_rule_m``), and the top of the second must lie under
+   ``two_riser_max_depression_deg`` below the camera's eye (seen more steeply, a flight's
+   treads show as levels: two risers seen so alone are a shelf's or a seat's).
    The bands lie along the heading of lines through 8 cm height slices; far off, also
    along the heading nearby whose bands make the best flight, where that follows four
    risers or more (the longer flight wins).
@@ -244,6 +248,8 @@ class GeometricDetector:
                  max_heading_deg: float = 60.0,
                  max_distance_m: float = 6.5, max_landing_m: float = 2.5,
                  two_riser_min_distance_m: float = 2.0,
+                 two_riser_max_depression_deg: float = 12.0, code_rise_m=(0.10, 0.22),
+                 code_min_run_m: float = 0.20, code_step_rule_m=(0.54, 0.70),
                  search_run_min_rise_m: float = 0.10,
                  step_rule_range_m=(0.38, 0.90), min_extension_points: int = 8,
                  min_followed_points: int = 4,
@@ -282,6 +288,10 @@ class GeometricDetector:
         self.max_distance_m = max_distance_m
         self.max_landing_m = max_landing_m
         self.two_riser_min_distance_m = two_riser_min_distance_m
+        self.two_riser_max_depression_deg = two_riser_max_depression_deg
+        self.code_rise_m = tuple(code_rise_m)
+        self.code_min_run_m = code_min_run_m
+        self.code_step_rule_m = tuple(code_step_rule_m)
         self.rise_std_scale = rise_std_scale
         self.rise_std_per_m = rise_std_per_m
         self.run_std_scale = run_std_scale
@@ -1129,7 +1139,7 @@ class GeometricDetector:
         cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
         ``range_sigma``: the sensor's range noise (m) at a z-depth (m).
         The flight is then followed over ``pts`` (:meth:`_extend`). Returns the flights
-        found (three risers or more): along the slices' heading and, far off, along the
+        found (three risers or more, or two far off): along the slices' heading and, far off, along the
         searched heading (:meth:`_searched_heading`; four risers or more)."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
@@ -1207,7 +1217,8 @@ class GeometricDetector:
         the (M, 3) riser candidates ``p`` (heights ``dz`` above ``floor``, band tolerance
         ``tol``) and the bands' best coarse rise there (``best``, of
         :meth:`_best_riser_bands`, or None): the rise refined, the heading refitted to the
-        risers, the risers followed; None without three edges."""
+        risers, the risers followed; None without three edges (two far off: see
+        ``two_riser_min_distance_m``)."""
         s = p[:, :2] @ travel
 
         def finer(best, s: np.ndarray):
@@ -1266,15 +1277,15 @@ class GeometricDetector:
         n, _ = _regular_prefix([e.distance_m for e in edges], self.min_run_m, self.max_run_m,
                                0.35)
         # Two risers chained are a flight where they lie far (nearer, a flight's treads
-        # show as levels, and two risers alone are a spiral's fanned risers) and it is
-        # followed on to a third (the bands' chain keeps one run: it stops at a landing).
+        # show as levels, and two risers alone are a spiral's fanned risers; _report
+        # judges two alone more strictly).
         if n < 2 or (n == 2 and edges[0].distance_m < self.two_riser_min_distance_m):
             return None
         edges, levels = edges[:n], levels[:n]
         model = self._extend(pts, {"hypothesis": "risers", "direction": "up",
                                    "travel": travel, "edges": edges, "levels": levels,
                                    "level_k": list(range(len(levels)))}, range_sigma)
-        return model if len(model["edges"]) >= 3 else None
+        return model
 
     def _band_tolerance_m(self, range_m: float, range_sigma) -> float:
         """How far (m) points of one riser or line spread along the travel direction at
@@ -1794,6 +1805,17 @@ class GeometricDetector:
             return f"first step {edges[0].distance_m:.1f} m away, beyond {self.max_distance_m} m"
         if abs(heading) > self.max_heading_deg:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
+        if model["hypothesis"] == "risers" and n == 2:
+            if not (self.code_rise_m[0] <= rise <= self.code_rise_m[1]
+                    and run >= self.code_min_run_m
+                    and self.code_step_rule_m[0] <= 2 * rise + run <= self.code_step_rule_m[1]):
+                return (f"two risers alone, rise {rise:.3f} m and run {run:.3f} m off the "
+                        f"building code")
+            depression_deg = np.degrees(np.arctan2(camera_height - 2 * rise,
+                                                   edges[1].distance_m))
+            if depression_deg > self.two_riser_max_depression_deg:
+                return (f"two risers alone, seen {depression_deg:.0f} deg below the eye "
+                        f"(their treads would show)")
         if direction == "up" and n == 2 and max(widths) < self.min_two_edge_width_m:
             # Stairs are at least 0.6 m wide; two edges seen narrower are a seat and its
             # back, or a box on a box.
