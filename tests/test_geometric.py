@@ -66,15 +66,15 @@ def render_flight(direction: str, sensor, *, gravity: bool = True, riser_m=0.17,
 
 
 def assert_edges(sim, report, direction: str, count: int, tolerance_m: float,
-                 per_m: float = 0.0):
+                 per_m: float = 0.0, first: int | None = None):
     """The report and the truth are ``direction``, the report counts ``count`` steps and
-    each of its edges lies within max(``tolerance_m``, ``per_m`` x its range) of the
-    truth's edge of the same index."""
+    each of its edges (its ``first`` ones, if given) lies within max(``tolerance_m``,
+    ``per_m`` x its range) of the truth's edge of the same index."""
     assert report.label == sim.truth.label == direction
     true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
     found = [step.edge_distance_m for step in report.stairs.steps]
     assert len(found) == count
-    for edge, true in zip(found, true_edges):
+    for edge, true in zip(found[:first], true_edges):
         assert edge == pytest.approx(true, abs=max(tolerance_m, per_m * true))
 
 
@@ -322,11 +322,8 @@ def test_long_flight_down_is_followed_over_its_thin_lower_treads():
     points (4, not 8: the floor at the foot is told apart by its missing drop), the flight
     counts all fourteen (was 12), the first eight edges within 3 cm of the truth's."""
     sim, report = detect_rendered(2026, 192)
-    assert report.label == sim.truth.label == "down"
-    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 14
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert found[:8] == pytest.approx(true_edges[:8], abs=0.03)
+    assert sim.truth.stairs.num_steps == 14
+    assert_edges(sim, report, "down", 14, 0.03, first=8)
 
 
 def test_far_tread_strips_may_end_beyond_their_nosing_by_the_range_noise():
@@ -337,11 +334,8 @@ def test_far_tread_strips_may_end_beyond_their_nosing_by_the_range_noise():
     within 3 cm of the truth's (the farther ones lie 4-31 cm beyond theirs: each strip's
     offset carries on to the next one's prediction)."""
     sim, report = detect_rendered(2026, 292)
-    assert report.label == sim.truth.label == "down"
-    assert report.stairs.num_steps == sim.truth.stairs.num_steps == 12
-    true_edges = [step.edge_distance_m for step in sim.truth.stairs.steps]
-    found = [step.edge_distance_m for step in report.stairs.steps]
-    assert found[:7] == pytest.approx(true_edges[:7], abs=0.03)
+    assert sim.truth.stairs.num_steps == 12
+    assert_edges(sim, report, "down", 12, 0.03, first=7)
 
 
 def test_jumps_past_a_single_step_down_onto_its_own_lower_floor_are_no_nosing():

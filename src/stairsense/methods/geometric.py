@@ -1139,8 +1139,8 @@ class GeometricDetector:
         cells spanning more than ``TALL_SPAN_M`` (walls, posts, people) are left out.
         ``range_sigma``: the sensor's range noise (m) at a z-depth (m).
         The flight is then followed over ``pts`` (:meth:`_extend`). Returns the flights
-        found (three risers or more, or two far off): along the slices' heading and, far off, along the
-        searched heading (:meth:`_searched_heading`; four risers or more)."""
+        found (three risers or more, or two far off): along the slices' heading and, far
+        off, along the searched heading (:meth:`_searched_heading`; four risers or more)."""
         p = np.compress(steep.ravel(), pts.reshape(-1, 3), axis=0)
         dz = p[:, 2] - floor.height_m
         p = np.compress((dz > 0.02) & (dz < 16 * self.max_rise_m), p, axis=0)  # NaN: False
@@ -1282,10 +1282,9 @@ class GeometricDetector:
         if n < 2 or (n == 2 and edges[0].distance_m < self.two_riser_min_distance_m):
             return None
         edges, levels = edges[:n], levels[:n]
-        model = self._extend(pts, {"hypothesis": "risers", "direction": "up",
-                                   "travel": travel, "edges": edges, "levels": levels,
-                                   "level_k": list(range(len(levels)))}, range_sigma)
-        return model
+        return self._extend(pts, {"hypothesis": "risers", "direction": "up",
+                                  "travel": travel, "edges": edges, "levels": levels,
+                                  "level_k": list(range(len(levels)))}, range_sigma)
 
     def _band_tolerance_m(self, range_m: float, range_sigma) -> float:
         """How far (m) points of one riser or line spread along the travel direction at
@@ -1806,11 +1805,7 @@ class GeometricDetector:
         if abs(heading) > self.max_heading_deg:
             return f"heading {heading:.0f} deg beyond {self.max_heading_deg:.0f} deg"
         if model["hypothesis"] == "risers" and n == 2:
-            if not (self.code_rise_m[0] <= rise <= self.code_rise_m[1]
-                    and run >= self.code_min_run_m
-                    and self.code_step_rule_m[0] <= 2 * rise + run <= self.code_step_rule_m[1]):
-                return (f"two risers alone, rise {rise:.3f} m and run {run:.3f} m off the "
-                        f"building code")
+            # (Their rise and run met the building code in _rise_and_run.)
             depression_deg = np.degrees(np.arctan2(camera_height - 2 * rise,
                                                    edges[1].distance_m))
             if depression_deg > self.two_riser_max_depression_deg:
@@ -1917,7 +1912,8 @@ class GeometricDetector:
     def _rise_and_run(self, model: dict):
         """Rise and run of a flight hypothesis fitted over its levels and edges: (rise, its
         standard error, the rise at each edge, run or None, its standard error, the runs
-        between edges), or why they are not a plausible flight."""
+        between edges), or why they are not a plausible flight: building norms judge rise,
+        run and 2R + T, the building code itself (``code_*``) two risers alone."""
         edges: list[Edge] = model["edges"]
         levels: list[Level] = model["levels"]
         n = len(edges)
@@ -1945,17 +1941,23 @@ class GeometricDetector:
             runs = np.diff(dist)
         else:
             run, run_se, runs = None, None, np.zeros(0)
-        if not self.min_rise_m <= rise <= self.max_rise_m:
-            return f"rise {rise:.3f} m outside {self.min_rise_m}-{self.max_rise_m} m"
+        # Two risers alone are weaker evidence: the building code itself judges them.
+        # Otherwise winders and spiral treads narrow towards their inner side: with three
+        # edges or more, runs down to min_winder_run_m.
+        if model["hypothesis"] == "risers" and n == 2:
+            (rise_lo, rise_hi), min_run = self.code_rise_m, self.code_min_run_m
+            lo, hi = self.code_step_rule_m
+        else:
+            rise_lo, rise_hi = self.min_rise_m, self.max_rise_m
+            min_run = self.min_winder_run_m if n >= 3 else self.min_run_m
+            lo, hi = self.step_rule_range_m
+        if not rise_lo <= rise <= rise_hi:
+            return f"rise {rise:.3f} m outside {rise_lo}-{rise_hi} m"
         if not regular:
             return "irregular rises"
-        # Winders and spiral treads narrow towards their inner side: with three edges or
-        # more, runs down to min_winder_run_m.
-        min_run = self.min_winder_run_m if n >= 3 else self.min_run_m
         if n >= 2 and not (min_run <= run <= self.max_run_m
                            and np.all(runs > 0.5 * self.min_run_m)):
             return f"run {run:.3f} m implausible or irregular"
-        lo, hi = self.step_rule_range_m
         if n >= 2 and not lo <= 2 * rise + run <= hi:
             return f"2R + T = {2 * rise + run:.2f} m outside {lo}-{hi} m"
         return rise, rise_se, rises, run, run_se, runs
