@@ -226,6 +226,38 @@ def test_training_is_reproducible(tiny_training):
     assert again.history == once.history
 
 
+def test_moving_average_of_the_weights_is_what_is_validated_and_kept(tiny_training):
+    """With ``ema_decay`` (and the cosine schedule) the training itself is the same, but
+    the network returned is the averaged one that scored best on the validation split,
+    and it learns."""
+    from dataclasses import replace
+
+    from stairsense.train.pointnet import TrainingParams
+    from stairsense.train.pointnet_torch import evaluate_logits, train_pointnet
+
+    params, data, _ = tiny_training
+    raw = TrainingParams(epochs=10, batch_size=16, width=0.125, patience=10,
+                         lr_schedule="cosine")
+    result = train_pointnet(data, replace(raw, ema_decay=0.95), seed=0)
+    as_trained = train_pointnet(data, raw, seed=0)
+    assert [r["loss"] for r in result.history] == [r["loss"] for r in as_trained.history]
+    best = result.history[result.best_epoch - 1]["val_accuracy"]
+    assert result.validation["accuracy"] == pytest.approx(best)
+    assert not torch.equal(result.net.head[-1].weight, as_trained.net.head[-1].weight)
+    test = analytic_clouds(90, seed=8, params=params)
+    logits = evaluate_logits(result.net, test, np.arange(90), 32, seed=0)
+    assert np.mean(logits.argmax(axis=1) == [CLASSES.index(c) for c in test.labels]) > 0.7
+
+
+def test_training_settings_are_checked():
+    from stairsense.train.pointnet import TrainingParams
+
+    with pytest.raises(ValueError, match="lr_schedule must be one of step, cosine"):
+        TrainingParams(lr_schedule="linear")
+    with pytest.raises(ValueError, match="ema_decay must be in"):
+        TrainingParams(ema_decay=1.0)
+
+
 def test_onnx_export_matches_torch_and_is_permutation_invariant(tmp_path, tiny_training):
     from stairsense.train.pointnet_torch import export_onnx
 
@@ -394,6 +426,9 @@ def test_one_model_file_for_one_learned_method(sim_dataset, capsys):
     (["train", "pointnet", "--data", ".", "--out", "m.onnx", "--voxel-size", "-1"],
      "must be positive"),
     (["train", "pointnet", "--data", ".", "--out", "m.onnx", "--points", "3"], "at least 8"),
+    (["train", "pointnet", "--data", ".", "--out", "m.onnx", "--ema", "1"], "in [0, 1)"),
+    (["train", "pointnet", "--data", ".", "--out", "m.onnx", "--schedule", "linear"],
+     "invalid choice"),
 ])
 def test_bad_input(argv, message, capsys):
     assert main(argv) == 2

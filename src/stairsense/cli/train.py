@@ -88,19 +88,30 @@ def _data_arguments(parser: argparse.ArgumentParser, suffix: str) -> None:
                         help="no progress bar (default: shown when stderr is a terminal)")
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
-    return value
+def _float_where(holds, requirement: str):
+    """An argparse type: a float for which ``holds(value)``, else an error saying it must
+    be ``requirement``."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not holds(value):
+            raise argparse.ArgumentTypeError(f"must be {requirement}, got {text}")
+        return value
+    return parse
+
+
+_positive_float = _float_where(lambda v: v > 0, "positive")
+_unit_fraction = _float_where(lambda v: 0 <= v < 1, "in [0, 1)")
 
 
 def _add_pointnet(methods) -> None:
     from stairsense.methods.pointnet import CloudParams
-    from stairsense.train.pointnet import TrainingParams  # numpy only: --help needs no torch
+    from stairsense.train.pointnet import (  # numpy only: --help needs no torch
+        LR_SCHEDULES,
+        TrainingParams,
+    )
 
     pn = methods.add_parser("pointnet", help="PointNet on voxel-down-sampled point clouds")
     _data_arguments(pn, ".onnx")
@@ -117,6 +128,14 @@ def _add_pointnet(methods) -> None:
                     metavar="B", help=f"batch size (default {fit.batch_size})")
     pn.add_argument("--lr", type=_positive_float, default=fit.learning_rate,
                     help=f"Adam's learning rate (default {fit.learning_rate})")
+    pn.add_argument("--schedule", choices=LR_SCHEDULES, default=fit.lr_schedule,
+                    help=f"learning-rate schedule: step (x{fit.lr_decay} every "
+                         f"{fit.lr_step_epochs} epochs, PointNet's) or cosine (down to 0 "
+                         f"over the epochs); default {fit.lr_schedule}")
+    pn.add_argument("--ema", type=_unit_fraction, default=fit.ema_decay, metavar="DECAY",
+                    help="validate and keep a moving average of the weights with this decay "
+                         f"per batch, e.g. 0.999 (default {fit.ema_decay}: the weights as "
+                         "trained)")
     pn.add_argument("--patience", type=int_at_least(1), default=fit.patience,
                     metavar="E", help="stop after E epochs without a better validation "
                                       f"accuracy (default {fit.patience})")
@@ -184,7 +203,8 @@ def _run_pointnet(args: argparse.Namespace, samples, progress: bool) -> int:
 
     params = CloudParams(points=args.points, voxel_size_m=args.voxel_size, level=args.level)
     training = TrainingParams(epochs=args.epochs, batch_size=args.batch, learning_rate=args.lr,
-                              patience=args.patience, width=args.width)
+                              patience=args.patience, width=args.width,
+                              lr_schedule=args.schedule, ema_decay=args.ema)
     started = time.perf_counter()
     data = voxel_clouds(samples, params, progress)
     prepared_s = time.perf_counter() - started
@@ -198,7 +218,8 @@ def _run_pointnet(args: argparse.Namespace, samples, progress: bool) -> int:
     def log(record: dict) -> None:  # one line an epoch where no progress bar shows
         if not progress:
             print(f"epoch {record['epoch']}/{training.epochs}: loss {record['loss']:.4f}, "
-                  f"validation accuracy {percent(record.get('val_accuracy'))}",
+                  f"validation accuracy {percent(record.get('val_accuracy'))}"
+                  + (f" ({record['kept']})" if "kept" in record else ""),
                   file=sys.stderr, flush=True)
 
     result = train_pointnet(data, training, args.seed, progress, log)

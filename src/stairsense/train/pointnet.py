@@ -119,15 +119,30 @@ def batch_clouds(data: VoxelClouds, index: np.ndarray, rng: np.random.Generator,
 
 
 # ---------------------------------------------------------------------------- training
+#: Learning-rate schedules: "step" (times ``lr_decay`` every ``lr_step_epochs``, the
+#: PointNet paper's) and "cosine" (half a cosine from the learning rate down to 0 over
+#: ``epochs``).
+LR_SCHEDULES = ("step", "cosine")
+
+
 @dataclass(frozen=True)
 class TrainingParams:
-    """How the network is trained (defaults: the PointNet paper's optimiser settings)."""
+    """How the network is trained (defaults: the PointNet paper's optimiser settings).
+
+    ``ema_decay`` > 0 also keeps an exponential moving average of the weights (updated
+    every batch with that decay), its batch-norm statistics measured anew each epoch on
+    ``bn_clouds`` training clouds; each epoch, the weights as trained and their average
+    are validated, and the better one is a candidate for the best epoch (from one epoch
+    to the next the trained weights swing by several points of validation accuracy)."""
 
     epochs: int = 60
     batch_size: int = 32
     learning_rate: float = 1e-3
-    lr_decay: float = 0.7  # multiplies the learning rate every ``lr_step_epochs``
+    lr_schedule: str = "step"  # one of LR_SCHEDULES
+    lr_decay: float = 0.7  # "step": multiplies the learning rate every ``lr_step_epochs``
     lr_step_epochs: int = 10
+    ema_decay: float = 0.0  # > 0: validate and keep a moving average of the weights
+    bn_clouds: int = 1024  # training clouds that give the averaged weights' batch-norm statistics
     weight_decay: float = 1e-4
     regularizer_weight: float = 1e-3
     patience: int = 10  # epochs without a better validation accuracy before stopping
@@ -135,6 +150,13 @@ class TrainingParams:
     width: float = 1.0
     dropout: float = 0.3
     augmentation: Augmentation = field(default_factory=Augmentation)
+
+    def __post_init__(self):
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise ValueError(f"lr_schedule must be one of {', '.join(LR_SCHEDULES)}, "
+                             f"got {self.lr_schedule!r}")
+        if not 0 <= self.ema_decay < 1:
+            raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
 
 
 def fit_temperature(logits: np.ndarray, targets: np.ndarray) -> float:

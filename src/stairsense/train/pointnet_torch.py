@@ -1,11 +1,13 @@
 """Training the pointnet method in torch (the ``learn`` extra) and exporting it to ONNX.
 
 The network is PointNet's classifier (Qi et al. 2017) as Matsumura & Premachandra used it;
-``width`` scales every hidden layer (1.0 is the paper's network). Training: Adam, the
-cross entropy plus the feature transform's orthogonality regulariser, augmentation of
-every cloud anew each epoch (:class:`~stairsense.train.pointnet.Augmentation`), early
-stopping on the accuracy of a stratified validation split, and a temperature fitted on
-that split's logits for the detector's confidences.
+``width`` scales every hidden layer (1.0 is the paper's network). Training: Adam (step or
+cosine learning-rate schedule), the cross entropy plus the feature transform's
+orthogonality regulariser, augmentation of every cloud anew each epoch
+(:class:`~stairsense.train.pointnet.Augmentation`), optionally a moving average of the
+weights (torch's ``swa_utils``), early stopping on the accuracy of a stratified
+validation split, and a temperature fitted on that split's logits for the detector's
+confidences.
 """
 
 from __future__ import annotations
@@ -151,6 +153,15 @@ def evaluate_logits(net: PointNet, data: VoxelClouds, index: np.ndarray, batch_s
     return np.concatenate(out) if out else np.empty((0, len(CLASSES)))
 
 
+def _validate(net: PointNet, data: VoxelClouds, val: np.ndarray, targets: np.ndarray,
+              batch_size: int, seed: int) -> tuple[float, float]:
+    """(accuracy, mean cross entropy) of ``net`` on the clouds ``val`` (true classes
+    ``targets[val]``)."""
+    logits = evaluate_logits(net, data, val, batch_size, seed)
+    loss = nn.functional.cross_entropy(torch.from_numpy(logits), torch.from_numpy(targets[val]))
+    return float(np.mean(logits.argmax(axis=1) == targets[val])), float(loss)
+
+
 def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed: int = 0,
                    progress: bool = False,
                    on_epoch: Callable[[dict], None] | None = None) -> TrainingResult:
@@ -168,7 +179,14 @@ def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed
     net = PointNet(len(CLASSES), params.width, params.dropout)
     optimizer = torch.optim.Adam(net.parameters(), lr=params.learning_rate,
                                  weight_decay=params.weight_decay)
-    schedule = torch.optim.lr_scheduler.StepLR(optimizer, params.lr_step_epochs, params.lr_decay)
+    if params.lr_schedule == "cosine":
+        schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, params.epochs)
+    else:
+        schedule = torch.optim.lr_scheduler.StepLR(optimizer, params.lr_step_epochs,
+                                                   params.lr_decay)
+    swa = torch.optim.swa_utils
+    average = (swa.AveragedModel(net, multi_avg_fn=swa.get_ema_multi_avg_fn(params.ema_decay))
+               if params.ema_decay > 0 else None)
     loss_fn = nn.CrossEntropyLoss()
     best = (-1.0, np.inf)
     best_state, best_epoch, history = None, 0, []
@@ -190,24 +208,44 @@ def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
+            if average is not None:
+                average.update_parameters(net)
             losses.append(loss.item())
         schedule.step()
         record = {"epoch": epoch, "loss": float(np.mean(losses))}
+        candidates = {"weights": net}
+        if average is not None:
+            # Batch-norm statistics of the averaged weights (not an average of statistics
+            # of other weights), from plain clouds of a training sample; in a fork of
+            # torch's random state (dropout draws from it), so that training goes on alike.
+            bn_rng = np.random.default_rng([seed, epoch])
+            sample = bn_rng.permutation(train)[:params.bn_clouds]
+            if len(sample) % params.batch_size == 1:
+                sample = sample[:-1]
+            with torch.random.fork_rng():
+                swa.update_bn((torch.from_numpy(batch_clouds(data, sample[i:i + params.batch_size],
+                                                             bn_rng, None))
+                               for i in range(0, len(sample), params.batch_size)),
+                              average.module)
+            candidates["average"] = average.module
         if len(val):
-            logits = evaluate_logits(net, data, val, 4 * params.batch_size, seed)
-            record["val_accuracy"] = float(np.mean(logits.argmax(axis=1) == targets[val]))
-            record["val_loss"] = float(loss_fn(torch.from_numpy(logits),
-                                               torch.from_numpy(targets[val])))
-            score = (record["val_accuracy"], record["val_loss"])
+            scores = {name: _validate(candidate, data, val, targets, 4 * params.batch_size, seed)
+                      for name, candidate in candidates.items()}
+            kept = max(scores, key=lambda name: (scores[name][0], -scores[name][1]))
+            score, judged = scores[kept], candidates[kept]
+            record.update(val_accuracy=score[0], val_loss=score[1])
+            if average is not None:
+                record.update({f"val_accuracy_{name}": scores[name][0] for name in scores},
+                              kept=kept)
         else:
-            score = (0.0, record["loss"])
+            score, judged = (0.0, record["loss"]), net
         history.append(record)
         if on_epoch is not None:
             on_epoch(record)
         bar.set_postfix(loss=f"{record['loss']:.3f}",
                         val_acc=f"{record.get('val_accuracy', float('nan')):.3f}")
         if score[0] > best[0] or (score[0] == best[0] and score[1] < best[1]):
-            best, best_epoch, best_state = score, epoch, copy.deepcopy(net.state_dict())
+            best, best_epoch, best_state = score, epoch, copy.deepcopy(judged.state_dict())
         elif epoch - best_epoch >= params.patience:
             break
     net.load_state_dict(best_state)
