@@ -153,6 +153,32 @@ def evaluate_logits(net: PointNet, data: VoxelClouds, index: np.ndarray, batch_s
     return np.concatenate(out) if out else np.empty((0, len(CLASSES)))
 
 
+def _batches(index: np.ndarray, batch_size: int):
+    """Consecutive slices of ``index`` of ``batch_size`` (the last one shorter), without a
+    last one of a single cloud: batch norm cannot train on a batch of one."""
+    if len(index) % batch_size == 1:
+        index = index[:-1]
+    return (index[start:start + batch_size] for start in range(0, len(index), batch_size))
+
+
+def _measure_batch_norm(net: PointNet, data: VoxelClouds, train: np.ndarray,
+                        params: TrainingParams, rng: np.random.Generator) -> None:
+    """Set the batch-norm statistics of ``net`` (the averaged weights: an average of the
+    statistics of other weights does not fit them) from ``params.bn_clouds`` plain clouds
+    drawn by ``rng`` among ``train``; in a fork of torch's random state (dropout draws
+    from it), so that the training goes on alike."""
+    sample = rng.permutation(train)[:params.bn_clouds]
+    with torch.random.fork_rng():
+        torch.optim.swa_utils.update_bn(
+            (torch.from_numpy(batch_clouds(data, index, rng, None))
+             for index in _batches(sample, params.batch_size)), net)
+
+
+def _rank(score: tuple[float, float]) -> tuple[float, float]:
+    """The order of (validation accuracy, loss) scores: accuracy first, then lower loss."""
+    return score[0], -score[1]
+
+
 def _validate(net: PointNet, data: VoxelClouds, val: np.ndarray, targets: np.ndarray,
               batch_size: int, seed: int) -> tuple[float, float]:
     """(accuracy, mean cross entropy) of ``net`` on the clouds ``val`` (true classes
@@ -195,12 +221,8 @@ def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed
                disable=not progress)
     for epoch in bar:
         net.train()
-        order = rng.permutation(train)
-        if len(order) % params.batch_size == 1:
-            order = order[:-1]  # batch norm cannot train on a batch of one
         losses = []
-        for start in range(0, len(order), params.batch_size):
-            index = order[start:start + params.batch_size]
+        for index in _batches(rng.permutation(train), params.batch_size):
             x = torch.from_numpy(batch_clouds(data, index, rng, params.augmentation))
             y = torch.from_numpy(targets[index])
             logits, transform = net(x)
@@ -215,23 +237,13 @@ def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed
         record = {"epoch": epoch, "loss": float(np.mean(losses))}
         candidates = {"weights": net}
         if average is not None:
-            # Batch-norm statistics of the averaged weights (not an average of statistics
-            # of other weights), from plain clouds of a training sample; in a fork of
-            # torch's random state (dropout draws from it), so that training goes on alike.
-            bn_rng = np.random.default_rng([seed, epoch])
-            sample = bn_rng.permutation(train)[:params.bn_clouds]
-            if len(sample) % params.batch_size == 1:
-                sample = sample[:-1]
-            with torch.random.fork_rng():
-                swa.update_bn((torch.from_numpy(batch_clouds(data, sample[i:i + params.batch_size],
-                                                             bn_rng, None))
-                               for i in range(0, len(sample), params.batch_size)),
-                              average.module)
+            _measure_batch_norm(average.module, data, train, params,
+                                np.random.default_rng([seed, epoch]))
             candidates["average"] = average.module
         if len(val):
             scores = {name: _validate(candidate, data, val, targets, 4 * params.batch_size, seed)
                       for name, candidate in candidates.items()}
-            kept = max(scores, key=lambda name: (scores[name][0], -scores[name][1]))
+            kept = max(scores, key=lambda name: _rank(scores[name]))
             score, judged = scores[kept], candidates[kept]
             record.update(val_accuracy=score[0], val_loss=score[1])
             if average is not None:
@@ -244,7 +256,7 @@ def train_pointnet(data: VoxelClouds, params: TrainingParams | None = None, seed
             on_epoch(record)
         bar.set_postfix(loss=f"{record['loss']:.3f}",
                         val_acc=f"{record.get('val_accuracy', float('nan')):.3f}")
-        if score[0] > best[0] or (score[0] == best[0] and score[1] < best[1]):
+        if _rank(score) > _rank(best):
             best, best_epoch, best_state = score, epoch, copy.deepcopy(judged.state_dict())
         elif epoch - best_epoch >= params.patience:
             break
